@@ -1,0 +1,34 @@
+# Two commands do all the set-up on a fresh machine:
+#   make demo   create .venv, install, reproduce the report and benchmark agents vs baselines
+#   make test   create .venv, install, run the test suite
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+# A CPU build of torch keeps installs to seconds; override (e.g. TORCH_SPEC=torch) to take another build.
+TORCH_SPEC ?= torch==2.13.0
+OUT ?= results
+
+.PHONY: venv demo test lint report benchmark clean
+
+$(BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --upgrade pip >/dev/null
+	$(BIN)/pip install "$(TORCH_SPEC)" || $(BIN)/pip install "torch>=2.2"
+	$(BIN)/pip install -e ".[train,dev]"
+	touch $@
+
+venv: $(BIN)/.installed
+
+demo: venv
+	$(BIN)/python -m rwvtol_gym.report --out $(OUT)
+	$(BIN)/python -m rwvtol_gym.benchmark --out $(OUT) --episodes 5
+
+test: venv
+	$(BIN)/python -m pytest -q
+
+lint: venv
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+clean:
+	rm -rf $(VENV) $(OUT) .pytest_cache

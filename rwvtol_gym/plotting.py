@@ -1,0 +1,107 @@
+"""Figures for the report reproduction and the benchmark (matplotlib, imported lazily, Agg backend)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_timeseries(
+    t: np.ndarray,
+    series: Mapping[str, np.ndarray],
+    ylabel: str,
+    title: str,
+    path: str | Path,
+    logy: bool = False,
+    caption: str | None = None,
+) -> Path:
+    """One axes of named time series; returns the written PNG path.
+
+    Args:
+        t: Times (s), shape ``(K,)``.
+        series: Label → values of shape ``(K,)``; a label starting with ``ref`` is drawn dashed.
+        ylabel: Y-axis label with units.
+        title: Figure title.
+        path: Output PNG.
+        logy: Logarithmic y axis (for errors).
+        caption: Optional note printed under the axes (e.g. where the run departs from the report).
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    for label, y in series.items():
+        style = "--" if label.lower().startswith("ref") else "-"
+        ax.plot(t[: len(y)], y, style, label=label)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    if logy:
+        ax.set_yscale("log")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    if caption:
+        fig.text(0.01, 0.01, caption, fontsize=7, wrap=True)
+        fig.subplots_adjust(bottom=0.22)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def plot_trajectory_3d(
+    positions: np.ndarray,
+    rotations: np.ndarray,
+    title: str,
+    path: str | Path,
+    reference: np.ndarray | None = None,
+    n_frames: int = 12,
+    axis_length: float | None = None,
+    frames: Sequence[int] | None = None,
+) -> Path:
+    """3D path with body axes (x red, y green, z blue) drawn at ``n_frames`` instants.
+
+    Args:
+        positions: World positions, shape ``(K, 3)``.
+        rotations: Body-to-world rotations, shape ``(K, 3, 3)``.
+        title: Figure title.
+        path: Output PNG.
+        reference: Optional reference positions, shape ``(K, 3)``, drawn dashed red.
+        n_frames: Number of body-axis triads, evenly spaced (ignored when ``frames`` is given).
+        axis_length: Triad length (m); default 10 % of the path's extent.
+        frames: Explicit sample indices for the triads.
+    """
+    plt = _pyplot()
+    fig = plt.figure(figsize=(6, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(*positions.T, "b-", lw=1.2, label="vehicle")
+    if reference is not None:
+        ax.plot(*reference.T, "r--", lw=1.0, label="reference")
+    ax.scatter(*positions[0], color="k", s=15, label="start")
+    extent = float(np.ptp(positions, axis=0).max()) or 1.0
+    L = axis_length if axis_length is not None else 0.1 * extent
+    idx = frames if frames is not None else np.linspace(0, len(positions) - 1, n_frames).astype(int)
+    for k in idx:
+        for j, color in enumerate("rgb"):
+            tip = positions[k] + L * rotations[k][:, j]
+            ax.plot(*np.stack([positions[k], tip]).T, color=color, lw=1.0)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize=8)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path

@@ -1,0 +1,269 @@
+"""Rotations on SO(3): hat/vee, quaternions, ZYX Euler angles, projection and distances.
+
+Conventions (DESIGN.md): a rotation matrix ``R`` maps body coordinates to world coordinates; quaternions are
+Hamilton, scalar first ``q = (q0, q1, q2, q3)``, body to world; Euler angles are ZYX,
+``R = Rz(psi) @ Ry(theta) @ Rx(phi)``, stored as ``(phi, theta, psi)``.
+
+Every function is batch-first: vectors are ``(..., 3)``, quaternions ``(..., 4)``, matrices ``(..., 3, 3)``,
+and leading dimensions broadcast.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ArrayLike = np.ndarray
+
+
+def hat(v: ArrayLike) -> np.ndarray:
+    """Skew-symmetric matrix ``S(v)`` with ``S(v) @ u == cross(v, u)``.
+
+    Args:
+        v: Vectors, shape ``(..., 3)``.
+
+    Returns:
+        Matrices, shape ``(..., 3, 3)``.
+    """
+    v = np.asarray(v, dtype=float)
+    S = np.zeros(v.shape[:-1] + (3, 3))
+    S[..., 0, 1] = -v[..., 2]
+    S[..., 0, 2] = v[..., 1]
+    S[..., 1, 0] = v[..., 2]
+    S[..., 1, 2] = -v[..., 0]
+    S[..., 2, 0] = -v[..., 1]
+    S[..., 2, 1] = v[..., 0]
+    return S
+
+
+def vee(S: ArrayLike) -> np.ndarray:
+    """Inverse of :func:`hat` on the skew part of ``S``: ``vee(hat(v)) == v``.
+
+    Args:
+        S: Matrices, shape ``(..., 3, 3)``; only their skew-symmetric part is read.
+
+    Returns:
+        Vectors, shape ``(..., 3)``.
+    """
+    S = np.asarray(S, dtype=float)
+    return 0.5 * np.stack(
+        [S[..., 2, 1] - S[..., 1, 2], S[..., 0, 2] - S[..., 2, 0], S[..., 1, 0] - S[..., 0, 1]], axis=-1
+    )
+
+
+def rot_x(angle: ArrayLike) -> np.ndarray:
+    """Elementary rotation about x by ``angle`` (rad), shape ``(..., 3, 3)``."""
+    a = np.asarray(angle, dtype=float)
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([o, z, z, z, c, -s, z, s, c], axis=-1).reshape(a.shape + (3, 3))
+
+
+def rot_y(angle: ArrayLike) -> np.ndarray:
+    """Elementary rotation about y by ``angle`` (rad), shape ``(..., 3, 3)``."""
+    a = np.asarray(angle, dtype=float)
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([c, z, s, z, o, z, -s, z, c], axis=-1).reshape(a.shape + (3, 3))
+
+
+def rot_z(angle: ArrayLike) -> np.ndarray:
+    """Elementary rotation about z by ``angle`` (rad), shape ``(..., 3, 3)``."""
+    a = np.asarray(angle, dtype=float)
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([c, -s, z, s, c, z, z, z, o], axis=-1).reshape(a.shape + (3, 3))
+
+
+def quat_to_rot(q: ArrayLike) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (the report's matrix ``Q``).
+
+    Args:
+        q: Quaternions ``(q0, q1, q2, q3)``, scalar first, shape ``(..., 4)``. Assumed unit norm.
+
+    Returns:
+        ``R(q)``, shape ``(..., 3, 3)``.
+    """
+    q = np.asarray(q, dtype=float)
+    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    R = np.empty(q.shape[:-1] + (3, 3))
+    R[..., 0, 0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
+    R[..., 0, 1] = 2.0 * (q1 * q2 - q0 * q3)
+    R[..., 0, 2] = 2.0 * (q0 * q2 + q1 * q3)
+    R[..., 1, 0] = 2.0 * (q1 * q2 + q0 * q3)
+    R[..., 1, 1] = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
+    R[..., 1, 2] = 2.0 * (q2 * q3 - q0 * q1)
+    R[..., 2, 0] = 2.0 * (q1 * q3 - q0 * q2)
+    R[..., 2, 1] = 2.0 * (q0 * q1 + q2 * q3)
+    R[..., 2, 2] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
+    return R
+
+
+def rot_to_quat(R: ArrayLike) -> np.ndarray:
+    """Unit quaternion of a rotation matrix, with ``q0 >= 0`` (one of the double cover).
+
+    Uses Shepperd's method: the largest of the four diagonal combinations is the pivot, which keeps the
+    division well conditioned for every rotation.
+
+    Args:
+        R: Rotation matrices, shape ``(..., 3, 3)``.
+
+    Returns:
+        Quaternions, shape ``(..., 4)``.
+    """
+    R = np.asarray(R, dtype=float)
+    batch = R.shape[:-2]
+    Rf = R.reshape((-1, 3, 3))
+    tr = np.trace(Rf, axis1=1, axis2=2)
+    d = np.stack([tr, Rf[:, 0, 0], Rf[:, 1, 1], Rf[:, 2, 2]], axis=1)
+    pivot = np.argmax(d, axis=1)
+    q = np.empty((Rf.shape[0], 4))
+    for k in range(4):
+        m = pivot == k
+        if not np.any(m):
+            continue
+        r = Rf[m]
+        if k == 0:
+            s = 2.0 * np.sqrt(1.0 + tr[m])
+            q[m] = np.stack(
+                [0.25 * s, (r[:, 2, 1] - r[:, 1, 2]) / s, (r[:, 0, 2] - r[:, 2, 0]) / s,
+                 (r[:, 1, 0] - r[:, 0, 1]) / s], axis=1)  # fmt: skip
+        else:
+            i = k - 1
+            j, k2 = (i + 1) % 3, (i + 2) % 3
+            s = 2.0 * np.sqrt(1.0 + r[:, i, i] - r[:, j, j] - r[:, k2, k2])
+            qq = np.empty((r.shape[0], 4))
+            qq[:, 0] = (r[:, k2, j] - r[:, j, k2]) / s
+            qq[:, 1 + i] = 0.25 * s
+            qq[:, 1 + j] = (r[:, j, i] + r[:, i, j]) / s
+            qq[:, 1 + k2] = (r[:, k2, i] + r[:, i, k2]) / s
+            q[m] = qq
+    q = np.where(q[:, :1] < 0.0, -q, q)
+    return q.reshape(batch + (4,))
+
+
+def quat_multiply(p: ArrayLike, q: ArrayLike) -> np.ndarray:
+    """Hamilton product ``p ⊗ q`` of quaternions, shape ``(..., 4)``."""
+    p = np.asarray(p, dtype=float)
+    q = np.asarray(q, dtype=float)
+    p0, pv = p[..., :1], p[..., 1:]
+    q0, qv = q[..., :1], q[..., 1:]
+    scalar = p0 * q0 - np.sum(pv * qv, axis=-1, keepdims=True)
+    vector = p0 * qv + q0 * pv + np.cross(pv, qv)
+    return np.concatenate([scalar, vector], axis=-1)
+
+
+def quat_rate_matrix(q: ArrayLike) -> np.ndarray:
+    """The matrix ``E(q)`` of ``q̇ = E(q) ν`` for body rates ``ν`` (equals ``½ q ⊗ (0, ν)``).
+
+    Args:
+        q: Quaternions, shape ``(..., 4)``.
+
+    Returns:
+        ``E(q)``, shape ``(..., 4, 3)``.
+    """
+    q = np.asarray(q, dtype=float)
+    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    E = np.stack(
+        [-q1, -q2, -q3,
+         q0, -q3, q2,
+         q3, q0, -q1,
+         -q2, q1, q0], axis=-1)  # fmt: skip
+    return 0.5 * E.reshape(q.shape[:-1] + (4, 3))
+
+
+def normalize_quat(q: ArrayLike) -> np.ndarray:
+    """Quaternions scaled to unit norm (the report's renormalisation), shape ``(..., 4)``."""
+    q = np.asarray(q, dtype=float)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def euler_zyx_to_rot(euler: ArrayLike) -> np.ndarray:
+    """``R = Rz(psi) Ry(theta) Rx(phi)`` from ``euler = (phi, theta, psi)``, shape ``(..., 3)`` → ``(..., 3, 3)``."""
+    e = np.asarray(euler, dtype=float)
+    return rot_z(e[..., 2]) @ rot_y(e[..., 1]) @ rot_x(e[..., 0])
+
+
+def rot_to_euler_zyx(R: ArrayLike) -> np.ndarray:
+    """ZYX Euler angles ``(phi, theta, psi)`` of ``R``; ``theta`` in ``[-pi/2, pi/2]``.
+
+    Singular at ``|theta| = pi/2`` (gimbal lock), where ``phi`` and ``psi`` are not unique.
+
+    Args:
+        R: Rotation matrices, shape ``(..., 3, 3)``.
+
+    Returns:
+        Angles in rad, shape ``(..., 3)``.
+    """
+    R = np.asarray(R, dtype=float)
+    phi = np.arctan2(R[..., 2, 1], R[..., 2, 2])
+    theta = -np.arcsin(np.clip(R[..., 2, 0], -1.0, 1.0))
+    psi = np.arctan2(R[..., 1, 0], R[..., 0, 0])
+    return np.stack([phi, theta, psi], axis=-1)
+
+
+def euler_zyx_rate_matrix(euler: ArrayLike) -> np.ndarray:
+    """The matrix ``W(η)`` of ``η̇ = W(η) ν`` for ZYX angles ``η`` and body rates ``ν``.
+
+    Args:
+        euler: ``(phi, theta, psi)`` in rad, shape ``(..., 3)``. Singular at ``cos(theta) = 0``.
+
+    Returns:
+        ``W``, shape ``(..., 3, 3)``.
+    """
+    e = np.asarray(euler, dtype=float)
+    sp, cp = np.sin(e[..., 0]), np.cos(e[..., 0])
+    tt, ct = np.tan(e[..., 1]), np.cos(e[..., 1])
+    o, z = np.ones_like(sp), np.zeros_like(sp)
+    W = np.stack(
+        [o, sp * tt, cp * tt,
+         z, cp, -sp,
+         z, sp / ct, cp / ct], axis=-1)  # fmt: skip
+    return W.reshape(e.shape[:-1] + (3, 3))
+
+
+def project_to_so3(M: ArrayLike) -> np.ndarray:
+    """Nearest rotation matrix to ``M`` in the Frobenius norm (orthogonal Procrustes, report §3.2.2).
+
+    ``M = U Σ Vᵀ`` gives ``R = U diag(1, 1, sign det(U Vᵀ)) Vᵀ``; the determinant fix keeps ``det R = +1``
+    (a plain ``U Vᵀ`` can be a reflection).
+
+    Args:
+        M: Nearly orthonormal matrices, shape ``(..., 3, 3)``.
+
+    Returns:
+        Rotation matrices, shape ``(..., 3, 3)``.
+    """
+    U, _, Vt = np.linalg.svd(np.asarray(M, dtype=float))
+    d = np.sign(np.linalg.det(U @ Vt))
+    d = np.where(d == 0.0, 1.0, d)
+    U = U.copy()
+    U[..., :, 2] *= d[..., None]
+    return U @ Vt
+
+
+def geodesic_angle(R1: ArrayLike, R2: ArrayLike) -> np.ndarray:
+    """Angle (rad, in ``[0, pi]``) of the rotation ``R1ᵀ R2``: the geodesic distance on SO(3).
+
+    Args:
+        R1: Rotation matrices, shape ``(..., 3, 3)``.
+        R2: Rotation matrices, shape ``(..., 3, 3)``.
+
+    Returns:
+        Angles, shape ``(...)``.
+    """
+    R1 = np.asarray(R1, dtype=float)
+    R2 = np.asarray(R2, dtype=float)
+    # trace(R1ᵀ R2) without forming the product.
+    tr = np.sum(R1 * R2, axis=(-2, -1))
+    return np.arccos(np.clip(0.5 * (tr - 1.0), -1.0, 1.0))
+
+
+def attitude_error(R: ArrayLike, R_d: ArrayLike) -> np.ndarray:
+    """Attitude error ``e_R = ½ vee(Rᵀ R_d − R_dᵀ R)`` (report §4.3), shape ``(..., 3)``.
+
+    Zero at ``R = R_d``; to first order equals the rotation vector taking ``R`` to ``R_d`` in body axes.
+    """
+    R = np.asarray(R, dtype=float)
+    R_d = np.asarray(R_d, dtype=float)
+    # vee reads only the skew part, so vee(M) is already ½·vee(M − Mᵀ).
+    return vee(np.swapaxes(R, -1, -2) @ R_d)
