@@ -1,0 +1,44 @@
+"""rwvtol-gym: Gymnasium environments for unconventional rotary-wing VTOL vehicles.
+
+Importing the package registers six environments, ``rwvtol/<Vehicle>-<Task>-v0`` for the vehicles
+``Helicopter``, ``Hexacopter``, ``TiltQuad`` and the tasks ``Hover`` and ``Track``::
+
+    import gymnasium as gym
+    import rwvtol_gym  # noqa: F401  (registers the ids)
+
+    env = gym.make("rwvtol/Hexacopter-Hover-v0")
+"""
+
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+__version__ = "0.1.0"
+
+VEHICLES = {
+    "Helicopter": "rwvtol_gym.envs.helicopter_env",
+    "Hexacopter": "rwvtol_gym.envs.hexacopter_env",
+    "TiltQuad": "rwvtol_gym.envs.tiltquad_env",
+}
+TASKS = ("Hover", "Track")
+EPISODE_STEPS = 1000  # 10 s at the default 100 Hz control
+
+ENV_IDS = tuple(f"rwvtol/{vehicle}-{task}-v0" for vehicle in VEHICLES for task in TASKS)
+
+
+def _register_all() -> None:
+    for vehicle, module in VEHICLES.items():
+        for task in TASKS:
+            env_id = f"rwvtol/{vehicle}-{task}-v0"
+            if env_id in registry:
+                continue
+            register(
+                id=env_id,
+                entry_point=f"{module}:{vehicle}Env",
+                vector_entry_point=f"{module}:make_vector_env",
+                kwargs={"task": task},
+                max_episode_steps=EPISODE_STEPS,
+            )
+
+
+_register_all()

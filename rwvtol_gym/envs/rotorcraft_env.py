@@ -1,0 +1,150 @@
+"""The Gymnasium env shell shared by the three vehicles: one :class:`RotorcraftSim` row behind ``gym.Env``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from rwvtol_gym.envs.core import TERMINATION_REASONS, RewardWeights, RotorcraftSim, Task, VehicleSpec
+from rwvtol_gym.envs.render import Renderer
+
+
+def resolve_params(spec: VehicleSpec, params: Any) -> Any:
+    """A ``Params`` object from a preset name, a ``Params`` object or ``None`` (the spec's default preset)."""
+    if params is None:
+        params = spec.default_params
+    if isinstance(params, str):
+        return spec.module.get_params(params)
+    if not isinstance(params, spec.module.Params):
+        raise ValueError(
+            f"params must be a preset name {sorted(spec.module.PRESETS)} or a {spec.module.__name__}.Params, "
+            f"got {type(params).__name__}"
+        )
+    return params
+
+
+def resolve_weights(reward_weights: RewardWeights | dict | None) -> RewardWeights:
+    """Reward weights from a :class:`RewardWeights`, a dict of overrides, or ``None`` (defaults)."""
+    if reward_weights is None:
+        return RewardWeights()
+    if isinstance(reward_weights, RewardWeights):
+        return reward_weights
+    allowed = set(RewardWeights.__dataclass_fields__)
+    unknown = set(reward_weights) - allowed
+    if unknown:
+        raise ValueError(f"unknown reward_weights key(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+    return RewardWeights(**reward_weights)
+
+
+class RotorcraftEnv(gym.Env):
+    """Base class of the vehicle envs; the subclasses' docstrings document each vehicle and task.
+
+    Subclasses set the class attributes ``spec_factory`` (a function returning the :class:`VehicleSpec`) and
+    ``task_factories`` (task name → function(params) returning the :class:`Task`).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+    vehicle_spec: VehicleSpec
+    task_factories: dict[str, Any]
+
+    def __init__(
+        self,
+        task: str = "Hover",
+        params: Any = None,
+        control_hz: float = 100.0,
+        physics_hz: float = 1000.0,
+        reward_weights: RewardWeights | dict | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if task not in self.task_factories:
+            raise ValueError(f"task must be one of {sorted(self.task_factories)}, got {task!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        spec = self.vehicle_spec
+        self.params = resolve_params(spec, params)
+        self.task: Task = self.task_factories[task](self.params)
+        self.sim = RotorcraftSim(
+            spec, self.task, self.params, 1, control_hz, physics_hz, resolve_weights(reward_weights)
+        )
+        self.render_mode = render_mode
+        self.control_dt = self.sim.control_dt
+        self.observation_layout = self.sim.observation_layout
+        high = self.sim.obs_high
+        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self.sim.action_size,), dtype=np.float32)
+        self._renderer: Renderer | None = None
+
+    # --- public maps a controller uses ----------------------------------------------------------------------
+    def action_to_command(self, action: np.ndarray) -> np.ndarray:
+        """Physical command (see the Action Space table) of actions in [-1, 1]; batch-first, clipped."""
+        return self.sim.action_to_command(action)
+
+    def command_to_action(self, command: np.ndarray) -> np.ndarray:
+        """Action of a physical command; the inverse of :meth:`action_to_command` inside the bounds."""
+        return self.sim.command_to_action(command)
+
+    def action_to_inputs(self, action: np.ndarray) -> np.ndarray:
+        """Model inputs of the vehicle's ``derivative`` (e.g. signed squared spin speeds) for actions."""
+        return self.sim.vehicle.command_to_inputs(self.action_to_command(action), self.params)
+
+    def inputs_to_action(self, inputs: np.ndarray) -> np.ndarray:
+        """Action for model inputs; the inverse of :meth:`action_to_inputs` inside the bounds."""
+        return self.command_to_action(self.sim.vehicle.inputs_to_command(inputs, self.params))
+
+    def decode_observation(self, obs: np.ndarray) -> dict[str, Any]:
+        """Physical quantities of observations, batch-first (see :meth:`RotorcraftSim.decode_observation`)."""
+        return self.sim.decode_observation(obs)
+
+    @property
+    def state(self) -> np.ndarray:
+        """The vehicle's full physical state (copy), layout as in its vehicle module."""
+        return self.sim.state[0].copy()
+
+    @property
+    def time(self) -> float:
+        """Simulated time since reset (s)."""
+        return float(self.sim.t[0])
+
+    # --- Gymnasium API ----------------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        self.sim.reset_rows(np.array([0]), [self.np_random], options)
+        if self._renderer is not None:
+            self._renderer.clear()
+        obs = self.sim.observe()[0]
+        if self.render_mode == "human":
+            self.render()
+        return obs, self._get_reset_info()
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        a = np.asarray(action, dtype=float)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        obs, reward, terminated, info = self.sim.step(a[None])
+        reason = int(info["termination_reason"][0])
+        out = {k: float(v[0]) for k, v in info.items() if k != "termination_reason"}
+        out["termination_reason"] = TERMINATION_REASONS[reason] if reason >= 0 else None
+        out["time"] = self.time
+        if self.render_mode == "human":
+            self.render()
+        return obs[0], float(reward[0]), bool(terminated[0]), False, out
+
+    def _get_reset_info(self) -> dict:
+        return {"time": 0.0, "state": self.state}
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        if self._renderer is None:
+            self._renderer = Renderer(self.vehicle_spec, self.params, self.render_mode)
+        ref = self.sim.reference(self.sim.t)
+        return self._renderer.draw(self.sim.state[0], ref.position[0], self.time)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

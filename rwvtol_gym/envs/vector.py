@@ -1,0 +1,160 @@
+"""Natively batched VectorEnv: N vehicles in one :class:`RotorcraftSim`, the same core as the single env.
+
+Registered as each id's ``vector_entry_point``::
+
+    envs = gym.make_vec("rwvtol/Hexacopter-Hover-v0", num_envs=64, vectorization_mode="vector_entry_point")
+
+Row ``i`` seeded with ``seed + i`` reproduces a single env reset with ``seed + i`` (as ``SyncVectorEnv`` seeds).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from rwvtol_gym.envs.core import TERMINATION_REASONS, RotorcraftSim
+from rwvtol_gym.envs.rotorcraft_env import RotorcraftEnv, resolve_params, resolve_weights
+
+
+class RotorcraftVectorEnv(VectorEnv):
+    """``num_envs`` copies of a :class:`RotorcraftEnv` subclass, stepped in one batched call.
+
+    Args:
+        env_class: The single-env class (gives the vehicle spec and tasks).
+        num_envs: Number of sub-environments.
+        max_episode_steps: Truncation length (from the registration); ``None`` never truncates.
+        autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: the step after an episode ends
+            returns the reset observation with zero reward) or ``AutoresetMode.SAME_STEP`` (reset at once;
+            the final observation is in ``info["final_obs"]``, as SB3 expects).
+        **kwargs: The single env's arguments (``task``, ``params``, ``control_hz``, ``physics_hz``,
+            ``reward_weights``).
+    """
+
+    def __init__(
+        self,
+        env_class: type[RotorcraftEnv],
+        num_envs: int = 1,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        task: str = "Hover",
+        params: Any = None,
+        control_hz: float = 100.0,
+        physics_hz: float = 1000.0,
+        reward_weights: Any = None,
+        render_mode: str | None = None,
+    ) -> None:
+        mode = AutoresetMode(autoreset_mode)
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
+        if task not in env_class.task_factories:
+            raise ValueError(f"task must be one of {sorted(env_class.task_factories)}, got {task!r}")
+        if render_mode is not None:
+            raise ValueError("the VectorEnv does not render; use a single env with render_mode")
+        spec = env_class.vehicle_spec
+        self.params = resolve_params(spec, params)
+        self.task = env_class.task_factories[task](self.params)
+        self.sim = RotorcraftSim(
+            spec, self.task, self.params, num_envs, control_hz, physics_hz, resolve_weights(reward_weights)
+        )
+        self.num_envs = int(num_envs)
+        self.metadata = {"autoreset_mode": mode, "render_modes": []}
+        self.render_mode = None
+        self.control_dt = self.sim.control_dt
+        self.observation_layout = self.sim.observation_layout
+        high = self.sim.obs_high
+        self.single_observation_space = spaces.Box(-high, high, dtype=np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(self.sim.action_size,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        if max_episode_steps is not None and max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps must be >= 1 or None, got {max_episode_steps}")
+        self.max_episode_steps = max_episode_steps
+        self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+
+    # the same public maps as the single env, batch-first
+    def action_to_command(self, action: np.ndarray) -> np.ndarray:
+        """Physical command of actions; see :meth:`RotorcraftEnv.action_to_command`."""
+        return self.sim.action_to_command(action)
+
+    def command_to_action(self, command: np.ndarray) -> np.ndarray:
+        """Action of physical commands; see :meth:`RotorcraftEnv.command_to_action`."""
+        return self.sim.command_to_action(command)
+
+    def decode_observation(self, obs: np.ndarray) -> dict[str, Any]:
+        """Physical quantities of observations; see :meth:`RotorcraftSim.decode_observation`."""
+        return self.sim.decode_observation(obs)
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict | None = None
+    ) -> tuple[np.ndarray, dict]:
+        """Reset every sub-environment (``options`` may carry a boolean ``reset_mask`` of rows to reset)."""
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        rows = np.arange(self.num_envs) if mask is None else np.flatnonzero(np.asarray(mask, dtype=bool))
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed must be an int or a list of {self.num_envs} seeds, got {len(seeds)}")
+            for i in rows:
+                self._rngs[i] = seeding.np_random(seeds[i])[0]
+        self.sim.reset_rows(rows, [self._rngs[i] for i in rows], options)
+        self._autoreset[rows] = False
+        return self.sim.observe(), {}
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        actions = np.asarray(actions, dtype=float)
+        sim = self.sim
+        resetting = np.flatnonzero(self._autoreset)
+        if resetting.size:  # NEXT_STEP: these rows ended last step; they reset now instead of stepping
+            sim.reset_rows(resetting, [self._rngs[i] for i in resetting], None)
+            saved = (sim.state[resetting].copy(), sim.prev_action[resetting].copy())
+        obs, reward, terminated, info = sim.step(actions)
+        if self.max_episode_steps is None:
+            truncated = np.zeros(self.num_envs, dtype=bool)
+        else:
+            truncated = sim.steps >= self.max_episode_steps  # as TimeLimit: regardless of termination
+        infos = self._infos(info, terminated | truncated)
+        if resetting.size:
+            sim.state[resetting], sim.prev_action[resetting] = saved
+            sim.steps[resetting] = 0
+            obs[resetting] = sim.observe()[resetting]
+            reward[resetting] = 0.0
+            terminated[resetting] = False
+            truncated[resetting] = False
+            for key in list(infos):
+                if key.startswith("_"):
+                    infos[key][resetting] = False
+        done = terminated | truncated
+        if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP:
+            ended = np.flatnonzero(done)
+            if ended.size:
+                final_obs = np.zeros_like(obs)
+                final_obs[ended] = obs[ended]
+                infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
+                sim.reset_rows(ended, [self._rngs[i] for i in ended], None)
+                obs[ended] = sim.observe()[ended]
+        else:
+            self._autoreset = done
+        return obs, reward, terminated, truncated, infos
+
+    def _infos(self, info: dict[str, np.ndarray], done: np.ndarray) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        everyone = np.ones(self.num_envs, dtype=bool)
+        for key, value in info.items():
+            if key == "termination_reason":
+                continue
+            out[key], out["_" + key] = value, everyone.copy()
+        reason = info["termination_reason"]
+        names = np.array([TERMINATION_REASONS[r] if r >= 0 else "" for r in reason], dtype=object)
+        out["termination_reason"], out["_termination_reason"] = names, reason >= 0
+        out["time"], out["_time"] = self.sim.t.copy(), everyone.copy()
+        return out
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Nothing to release: the batch lives in this process."""

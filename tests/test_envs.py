@@ -1,0 +1,255 @@
+"""The registered environments: API checks, determinism, rewards, bounds, bad input, vector == single."""
+
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env, data_equivalence
+
+import rwvtol_gym
+from rwvtol_gym.envs.core import TERMINATION_REASONS
+
+ENV_IDS = rwvtol_gym.ENV_IDS
+REWARD_TERMS = ("reward_tracking", "reward_effort", "reward_smoothness", "reward_termination")
+
+
+def rollout(env, seed, n, actions=None):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    rng = np.random.default_rng(seed)
+    for k in range(n):
+        a = env.action_space.sample() if actions is None else actions[k]
+        a = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32) if actions is None else a
+        obs, r, te, tr, info = env.step(a)
+        out.append((obs, r, te, tr, info))
+        if te or tr:
+            break
+    return out
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_gymnasium_check_env(env_id):
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=True)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_sb3_check_env(env_id):
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check_env(gym.make(env_id).unwrapped, warn=True)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_same_seed_same_rollout_and_different_seeds_differ(env_id):
+    a = rollout(gym.make(env_id), 3, 30)
+    b = rollout(gym.make(env_id), 3, 30)
+    assert data_equivalence(a, b)
+    c = rollout(gym.make(env_id), 4, 1)
+    assert not np.allclose(a[0], c[0])
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_pickle_round_trip(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=1)
+    env.step(env.action_space.sample())
+    clone = pickle.loads(pickle.dumps(env))
+    a = np.zeros(env.action_space.shape, np.float32)
+    assert data_equivalence(env.step(a), clone.step(a))
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_reward_is_sum_of_terms_and_observations_stay_in_space(env_id):
+    env = gym.make(env_id)
+    rng = np.random.default_rng(0)
+    reasons = set()
+    for episode in range(3):
+        obs, _ = env.reset(seed=episode)
+        assert env.observation_space.contains(obs)
+        for _ in range(400):
+            obs, r, te, tr, info = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+            assert r == sum(info[k] for k in REWARD_TERMS)
+            assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
+            if te:
+                assert info["termination_reason"] in TERMINATION_REASONS
+                reasons.add(info["termination_reason"])
+                assert info["reward_termination"] < 0
+                break
+            assert info["termination_reason"] is None
+            if tr:
+                break
+    # random actions crash these vehicles: the termination path must have been exercised
+    assert reasons
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_trim_action_holds_hover(env_id):
+    """From the exact hover state, the trim action keeps the vehicle in place (to integration round-off)."""
+    env = gym.make(env_id)
+    sim = env.unwrapped.sim
+    v = sim.vehicle
+    env.reset(seed=0)
+    ref0 = sim.reference(np.zeros(1))
+    state = v.hover_state(env.unwrapped.params, position=ref0.position[0])
+    env.reset(seed=0, options={"initial_state": state})
+    a = sim.trim_action.astype(np.float32)
+    for _ in range(100):  # 1 s
+        env.step(a)
+    drift = np.linalg.norm(v.position(env.unwrapped.state) - ref0.position[0])
+    # float32 rounding of the trim action (rel. 6e-8 of thrust) accelerates at most ~1e-6 m/s²: < 1e-5 m in 1 s
+    assert drift < 1e-5
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_free_fall_with_zero_thrust(env_id):
+    """At the smallest command (zero thrust, or the tilting quad's idle speed) the vehicle falls."""
+    env = gym.make(env_id)
+    u = env.unwrapped
+    v = u.sim.vehicle
+    state = v.hover_state(u.params)
+    state[v.STATE_SIZE :] = 0.0  # actuator states (the hexacopter's lagged rotor speeds) start at zero too
+    env.reset(seed=0, options={"initial_state": state})
+    a = -np.ones(env.action_space.shape, np.float32)
+    a_z = v.derivative(state, u.action_to_inputs(a), u.params)[5]  # vertical acceleration, level at rest
+    # at most the idle thrust of the tilting quad (1 % of max speed → 3 % of the weight) opposes gravity
+    assert -9.81 <= a_z < -0.95 * 9.81
+    for _ in range(20):
+        env.step(a)
+    # z(t) = ½ a_z t²; the helicopter's momentum drag (Q/m ≈ 1.2 /s) slows it by < 10 % in 0.2 s
+    assert v.position(u.state)[2] == pytest.approx(0.5 * a_z * 0.2**2, rel=0.1)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_render_rgb_array_frames_change(env_id):
+    env = gym.make(env_id, render_mode="rgb_array")
+    env.reset(seed=0)
+    f0 = env.render()
+    for _ in range(30):
+        env.step(env.action_space.sample())
+    f1 = env.render()
+    assert f0.shape == f1.shape and f0.ndim == 3 and f0.shape[2] == 3 and f0.dtype == np.uint8
+    assert np.any(f0 != f1)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_bad_actions_raise(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    shape = env.action_space.shape
+    for bad in (np.full(shape, np.nan), np.full(shape, np.inf)):
+        with pytest.raises(ValueError, match="finite"):
+            env.step(bad.astype(np.float32))
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(shape[0] + 1, np.float32))
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS[:2])
+def test_bad_options_and_kwargs_raise(env_id):
+    env = gym.make(env_id)
+    with pytest.raises(ValueError, match="bogus"):
+        env.reset(options={"bogus": 1})
+    with pytest.raises(ValueError, match="initial_state"):
+        env.reset(options={"initial_state": "somewhere"})
+    with pytest.raises(ValueError, match="initial_state"):
+        env.reset(options={"initial_state": np.zeros(3)})
+    with pytest.raises(ValueError, match="control_hz"):
+        gym.make(env_id, control_hz=0.0)
+    with pytest.raises(ValueError, match="physics_hz"):
+        gym.make(env_id, physics_hz=150.0)
+    with pytest.raises(ValueError, match="params"):
+        gym.make(env_id, params="no-such-airframe")
+    with pytest.raises(ValueError, match="reward_weights"):
+        gym.make(env_id, reward_weights={"nonsense": 1.0})
+    with pytest.raises(ValueError, match="position"):
+        gym.make(env_id, reward_weights={"position": -1.0})
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_divergent_state_terminates_with_finite_observation(env_id):
+    """A state that overflows to inf ends the episode as non-finite, never with a NaN observation."""
+    env = gym.make(env_id)
+    u = env.unwrapped
+    v = u.sim.vehicle
+    state = v.hover_state(u.params)
+    state[3] = 1e300  # a velocity (index 3 in every layout) that overflows within a step
+    env.reset(seed=0, options={"initial_state": state})
+    obs, r, te, tr, info = env.step(np.zeros(env.action_space.shape, np.float32))
+    assert te and info["termination_reason"] in ("non_finite_state", "divergent_speed", "out_of_bounds")
+    assert np.all(np.isfinite(obs)) and np.isfinite(r)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_action_map_round_trip(env_id):
+    u = gym.make(env_id).unwrapped
+    a = np.random.default_rng(0).uniform(-1, 1, (10,) + u.action_space.shape)
+    np.testing.assert_allclose(u.command_to_action(u.action_to_command(a)), a, atol=1e-12)
+    np.testing.assert_allclose(u.inputs_to_action(u.action_to_inputs(a)), a, atol=1e-9)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_decode_observation_recovers_state(env_id):
+    env = gym.make(env_id)
+    u = env.unwrapped
+    obs, _ = env.reset(seed=5)
+    for _ in range(5):
+        obs, *_ = env.step(env.action_space.sample())
+    d = u.decode_observation(obs)
+    v = u.sim.vehicle
+    x = u.state
+    np.testing.assert_allclose(d["position"][0], v.position(x), atol=1e-5)
+    np.testing.assert_allclose(d["velocity"][0], v.velocity(x), atol=1e-5)
+    np.testing.assert_allclose(d["rotation"][0], v.rotation(x), atol=1e-6)
+    np.testing.assert_allclose(d["body_rates"][0], v.body_rates(x), atol=1e-5)
+
+
+@pytest.mark.parametrize("mode", ["sync", "vector_entry_point"])
+@pytest.mark.parametrize("env_id", ENV_IDS[::2])
+def test_make_vec_modes(env_id, mode):
+    envs = gym.make_vec(env_id, num_envs=3, vectorization_mode=mode)
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (3,) + envs.single_observation_space.shape
+    obs, r, te, tr, info = envs.step(envs.action_space.sample())
+    assert r.shape == (3,)
+    envs.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_vector_env_equals_single_envs_across_autoreset(env_id):
+    """Native VectorEnv == SyncVectorEnv of single envs: same seeds and actions, through terminations."""
+    n, steps = 3, 120
+    native = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=40)
+    sync = gym.make_vec(env_id, num_envs=n, vectorization_mode="sync", max_episode_steps=40)
+    o1, _ = native.reset(seed=11)
+    o2, _ = sync.reset(seed=11)
+    np.testing.assert_allclose(o1, o2, atol=1e-6)
+    rng = np.random.default_rng(0)
+    ended = 0
+    for _ in range(steps):
+        a = rng.uniform(-1, 1, native.action_space.shape).astype(np.float32)
+        s1 = native.step(a)
+        s2 = sync.step(a)
+        for k in range(4):
+            np.testing.assert_allclose(s1[k], s2[k], atol=1e-5, rtol=1e-5)
+        ended += int(np.sum(s1[2] | s1[3]))
+    assert ended >= n  # the comparison went through autoresets (truncation at 40 steps at least)
+
+
+def test_sb3_vec_env_adapter_trains_a_few_steps():
+    from stable_baselines3 import PPO
+
+    from rwvtol_gym.envs.sb3 import make_sb3_vec_env
+
+    venv = make_sb3_vec_env("rwvtol/TiltQuad-Hover-v0", n_envs=4, seed=0)
+    obs = venv.reset()
+    assert obs.shape == (4,) + venv.observation_space.shape
+    model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=128)
+    assert model.num_timesteps >= 128
