@@ -133,13 +133,17 @@ class Circle(Trajectory):
     Args:
         radius: r (m).
         rate: Ω (rad/s).
+        rotation: Constant R_d (level by default).
     """
 
     name = "circle"
 
-    def __init__(self, radius: float = 2.0, rate: float = 2.0 * np.pi / 20.0) -> None:
+    def __init__(
+        self, radius: float = 2.0, rate: float = 2.0 * np.pi / 20.0, rotation: np.ndarray | None = None
+    ) -> None:
         self.radius = float(radius)
         self.rate = float(rate)
+        self.rotation = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
 
     def __call__(self, t: np.ndarray) -> Reference:
         t = np.asarray(t, dtype=float)
@@ -153,7 +157,7 @@ class Circle(Trajectory):
             velocity=stack(r * w * c, r * w * s),
             acceleration=stack(-r * w**2 * s, r * w**2 * c),
             jerk=stack(-r * w**3 * c, -r * w**3 * s),
-            rotation=np.array(_broadcast_rotation(np.eye(3), t.shape)),
+            rotation=np.array(_broadcast_rotation(self.rotation, t.shape)),
             body_rates=zeros3,
             body_accel=zeros3,
         )

@@ -118,12 +118,14 @@ def test_free_fall_with_zero_thrust(env_id):
     env.reset(seed=0, options={"initial_state": state})
     a = -np.ones(env.action_space.shape, np.float32)
     a_z = v.derivative(state, u.action_to_inputs(a), u.params)[5]  # vertical acceleration, level at rest
-    # at most the idle thrust of the tilting quad (1 % of max speed → 3 % of the weight) opposes gravity
-    assert -9.81 <= a_z < -0.95 * 9.81
+    # at most an idle thrust opposes gravity: the tilting quad's 10 % speed (3 % of the weight), the
+    # hexacopter's lowest commanded speed (19 % of hover thrust; its motor lag delays even that)
+    assert -9.81 <= a_z < -0.8 * 9.81
     for _ in range(20):
         env.step(a)
-    # z(t) = ½ a_z t²; the helicopter's momentum drag (Q/m ≈ 1.2 /s) slows it by < 10 % in 0.2 s
-    assert v.position(u.state)[2] == pytest.approx(0.5 * a_z * 0.2**2, rel=0.1)
+    # z(t) = ½ a_z t²; the helicopter's momentum drag (Q/m ≈ 1.2 /s) and the hexacopter's motors spinning
+    # up to the idle speed (τ = 25 ms) change it by < 20 % in 0.2 s
+    assert v.position(u.state)[2] == pytest.approx(0.5 * a_z * 0.2**2, rel=0.2)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

@@ -83,7 +83,9 @@ class Task:
         nominal: Centre of the initial-state distribution (the report's initial condition for ``Track``).
         ranges: Half-widths of the uniform initial-state offsets.
         setpoint_euler_range: For a setpoint task, half-widths of a random desired attitude (ZYX angles, rad)
-            drawn per episode (the tilting quadrotor holds tilted poses); zeros for a level setpoint.
+            drawn per episode (the tilting quadrotor holds tilted poses); zeros for a fixed setpoint.
+        setpoint_rotation: For a setpoint task, the desired attitude before the random part (level when
+            ``None``; the helicopter's trim attitude, which is not level).
     """
 
     name: str
@@ -91,6 +93,7 @@ class Task:
     nominal: NominalState = field(default_factory=NominalState)
     ranges: InitialStateRanges = field(default_factory=InitialStateRanges)
     setpoint_euler_range: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    setpoint_rotation: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -122,6 +125,8 @@ class VehicleSpec:
         extras: Extra observation blocks: name → (function(state, params) -> (N, k), half-width bound).
         limits: Termination thresholds.
         rotor_positions: function(state, params) -> (k, 3) rotor hubs in body axes (m), for rendering.
+        command_bounds: function(params) -> (low, high) of the command the actions map to; ``None`` uses
+            the vehicle module's full actuator range (``module.command_bounds``).
     """
 
     name: str
@@ -131,6 +136,7 @@ class VehicleSpec:
     extras: dict[str, tuple[Any, float]] = field(default_factory=dict)
     limits: Limits = field(default_factory=Limits)
     rotor_positions: Any = None
+    command_bounds: Any = None
 
     def __post_init__(self) -> None:
         _SPECS[self.name] = self
@@ -215,7 +221,8 @@ class RotorcraftSim:
         self.weights = reward_weights
         self.limits = spec.limits
 
-        low, high = (np.asarray(b, dtype=float) for b in self.vehicle.command_bounds(params))
+        bounds_fn = spec.command_bounds or self.vehicle.command_bounds
+        low, high = (np.asarray(b, dtype=float) for b in bounds_fn(params))
         self.command_low, self.command_high = low, high
         self._command_scale = 0.5 * (high - low)
         self._command_mid = 0.5 * (high + low)
@@ -289,7 +296,8 @@ class RotorcraftSim:
         for row, rng in zip(rows, rngs, strict=True):
             half = np.asarray(self.task.setpoint_euler_range)
             euler_d = rng.uniform(-half, half) if np.any(half > 0) else np.zeros(3)
-            self.setpoint_rotation[row] = spatial.euler_zyx_to_rot(euler_d)
+            base = np.eye(3) if self.task.setpoint_rotation is None else self.task.setpoint_rotation
+            self.setpoint_rotation[row] = base @ spatial.euler_zyx_to_rot(euler_d)
             if isinstance(pinned, str):
                 if pinned != "nominal":
                     raise ValueError(f"options['initial_state'] must be 'nominal' or a state vector, got {pinned!r}")

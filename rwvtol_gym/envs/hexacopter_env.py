@@ -18,6 +18,15 @@ def _rotor_speed_block(state: np.ndarray, params: hexacopter.Params) -> np.ndarr
     return np.asarray(state)[..., hexacopter.STATE_SIZE :]
 
 
+def _command_bounds(params: hexacopter.Params) -> tuple[np.ndarray, np.ndarray]:
+    # Rotor speeds symmetric about hover, as wide as the motor allows: action 0 is the hover trim, so an
+    # untrained policy starts near hover instead of at 61 % of the hover thrust (the middle of [0, ω_max]).
+    # The lower end is a realistic idle speed: ESCs keep rotors spinning in flight.
+    w_h = float(hexacopter.hover_rotor_speed(params)[0])
+    half = min(w_h, params.max_rotor_speed - w_h)
+    return np.full(6, w_h - half), np.full(6, w_h + half)
+
+
 SPEC = VehicleSpec(
     name="Hexacopter",
     module=hexacopter,
@@ -26,6 +35,7 @@ SPEC = VehicleSpec(
     extras={"rotor_speeds": (_rotor_speed_block, 2000.0)},
     limits=Limits(tilt=np.deg2rad(80.0)),
     rotor_positions=lambda state, params: hexacopter.rotor_positions(params),
+    command_bounds=_command_bounds,
 )
 
 
@@ -59,11 +69,13 @@ class HexacopterEnv(RotorcraftEnv):
     ``Box(-1, 1, (6,), float32)``, mapped affinely to commanded rotor speeds (``action_to_command``; inverse
     ``command_to_action``); out-of-range actions are clipped, non-finite actions raise ``ValueError``.
 
-    | Num | Action                          | Min (-1) | Max (+1)        | Unit  |
-    |-----|---------------------------------|----------|-----------------|-------|
-    | 0-5 | rotor speed ω_1..ω_6 (commanded) | 0        | max_rotor_speed | rad/s |
+    | Num | Action                           | Min (-1)  | Max (+1)   | Unit  |
+    |-----|----------------------------------|-----------|------------|-------|
+    | 0-5 | rotor speed ω_1..ω_6 (commanded) | ω_h − Δ   | ω_h + Δ    | rad/s |
 
-    (``firefly``: ω_max 838 rad/s, hover ≈ 536 rad/s.)
+    The range is symmetric about the hover speed ω_h, Δ = min(ω_h, ω_max − ω_h), so action 0 is hover
+    (``firefly``: ω_h ≈ 535 rad/s, range [232, 838] rad/s, thrust 19 %–245 % of hover per rotor;
+    ``report``: [13, 1000] rad/s).
 
     ## Observation Space
     ``Box(float32)`` of named blocks (``observation_layout`` gives the slices; ``decode_observation``

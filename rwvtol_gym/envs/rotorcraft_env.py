@@ -17,7 +17,10 @@ def resolve_params(spec: VehicleSpec, params: Any) -> Any:
     if params is None:
         params = spec.default_params
     if isinstance(params, str):
-        return spec.module.get_params(params)
+        try:
+            return spec.module.get_params(params)
+        except ValueError as exc:
+            raise ValueError(f"params: {exc}") from exc
     if not isinstance(params, spec.module.Params):
         raise ValueError(
             f"params must be a preset name {sorted(spec.module.PRESETS)} or a {spec.module.__name__}.Params, "

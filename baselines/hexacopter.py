@@ -1,0 +1,574 @@
+"""The report's hexacopter controller (§4.1): static feedback linearisation of height, PD on Euler angles.
+
+Control law (PHYSICS.md §2, "Baseline"), with ``η = (φ, θ, ψ)`` the ZYX Euler angles of ``R`` and
+``η̇ = W(η)·ν``::
+
+    T = m·(z̈_d + Kp_z·(z_d − z) + Kd_z·(ż_d − ż) + g) / R33          R33 = cos φ cos θ
+    τ = Kp·(η_d − η) + Kd·(η̇_d − η̇)                                 (ψ error wrapped to (−π, π])
+    ω_i² = [A⁺·(T, τ)]_i clipped to [0, ω_max²],   ω_i = √ω_i²       (A: the geometry-derived mixer)
+
+Inverting the z dynamics ``z̈ = −g + (T/m)·R33`` makes the height error obey ``ë + Kd_z ė + Kp_z e = 0``
+exactly (up to the zero-order hold of the control), whatever the mass: the report's ``Kp_z = 0.1``,
+``Kd_z = 1.0`` put its poles at −0.113 and −0.887. The attitude channel is ``I_ii·η̈_i ≈ τ_i`` near level, so
+the report's ``Kp = Kd = 0.01`` on its inertia 8.8e−3 give per axis ``s² + 1.136 s + 1.136`` (poles
+−0.568 ± 0.902j, ω_n = 1.066 rad/s, ζ = 0.533).
+
+Guards the report does not have (it never reaches them on its own task): ``R33`` is floored at
+``Gains.r33_min`` so the thrust never divides by ~0 near a 90° tilt (or a negative ``R33`` upside down);
+the thrust is clipped to ``[0, 6 k ω_max²]``; ``θ`` is kept ``0.01 rad`` inside ±π/2 in ``W(η)`` (gimbal
+lock); the rotor speeds saturate one by one (no thrust/torque priority).
+
+Gains. :func:`report_gains` are the report's numbers (for the ``report`` preset). :func:`design_gains`
+transplants the report's closed loop to any airframe by pole placement (``scipy.signal.place_poles``): the
+same height poles, and per attitude axis the report's normalised poles placed on ``I_ii·η̈ = τ``, which gives
+``Kp = Kd = (0.01/8.8e−3)·I_ii = 1.136·I_ii`` (PHYSICS.md §2; the report's 0.01 on the Firefly is slow and
+oscillatory). :func:`hover_gains` designs faster loops from documented bandwidths for the Hover task.
+
+Outer position loop (an ADDITION to the report's controller, which regulates only z and attitude, so x and y
+drift): a PD on x, y gives a desired horizontal acceleration
+``a = p̈_d + Kp_xy·(p_d − p) + Kd_xy·(ṗ_d − ṗ)`` (its norm clipped to ``f_z·tan(max_tilt)``), rotated into
+the yaw frame ``a' = Rz(−ψ)·a``; with the vertical specific force ``f_z = u_z + g`` of the height loop, the
+thrust direction ``(a'_x, a'_y, f_z)`` is realised exactly by ``θ_d = atan2(a'_x, f_z)``,
+``φ_d = −atan2(a'_y, √(a'_x² + f_z²))`` (since ``Rz(ψ)ᵀ·R·e3 = (sθ cφ, −sφ, cθ cφ)``), and ``ψ_d`` comes from
+the reference. Its gains are placed on the double integrator ``ẍ = a`` (time-scale separation) at a natural
+frequency a quarter of the attitude loop's, ζ = 0.9. ``η̇_d`` of the outer loop's roll and pitch is taken as
+0 (their derivative would need the jerk of the closed loop).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.signal import place_poles
+
+from baselines.base import BaselinePolicy
+from rwvtol_gym import plotting
+from rwvtol_gym.simulate import Trajectory, simulate
+from rwvtol_gym.spatial import euler_zyx_rate_matrix, euler_zyx_to_rot, rot_to_euler_zyx
+from rwvtol_gym.tasks import Reference, Sinusoid
+from rwvtol_gym.vehicles import hexacopter
+
+#: Position-loop natural frequency as a fraction of the attitude loop's (time-scale separation).
+POSITION_BANDWIDTH_RATIO = 0.25
+#: Damping ratio of the designed position and (in :func:`hover_gains`) height loops.
+POSITION_DAMPING = 0.9
+#: Margin kept from θ = ±π/2 where W(η) is singular (rad).
+_GIMBAL_MARGIN = 0.01
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Gains of the feedback-linearising controller.
+
+    Height and position gains act on accelerations (the loops are linearised), attitude gains produce
+    torques.
+    """
+
+    kp_z: float  # Kp_z, 1/s²
+    kd_z: float  # Kd_z, 1/s
+    kp_attitude: tuple[float, float, float]  # Kp for (φ, θ, ψ), N·m/rad
+    kd_attitude: tuple[float, float, float]  # Kd for (φ, θ, ψ), N·m·s/rad
+    kp_position: float  # Kp_xy of the outer position loop (addition), 1/s²
+    kd_position: float  # Kd_xy of the outer position loop (addition), 1/s
+    max_tilt: float = 0.35  # tilt the position loop may ask for, rad
+    r33_min: float = 0.25  # floor of R33 = cos φ cos θ in the thrust division (tilt ≈ 75.5°), –
+
+    def __post_init__(self) -> None:
+        scalars = {"kp_z": self.kp_z, "kd_z": self.kd_z, "kp_position": self.kp_position,
+                   "kd_position": self.kd_position}  # fmt: skip
+        for name, value in scalars.items():
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ValueError(f"Gains.{name} must be finite and >= 0, got {value}")
+        for name in ("kp_attitude", "kd_attitude"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (3,) or not np.all(np.isfinite(value) & (value >= 0.0)):
+                raise ValueError(f"Gains.{name} must be 3 finite values >= 0, got {getattr(self, name)}")
+        if not 0.0 < self.max_tilt < np.pi / 2:
+            raise ValueError(f"Gains.max_tilt must be in (0, pi/2), got {self.max_tilt}")
+        if not 0.0 < self.r33_min <= 1.0:
+            raise ValueError(f"Gains.r33_min must be in (0, 1], got {self.r33_min}")
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Gain design
+def _place_double_integrator(poles: np.ndarray, b: float) -> tuple[float, float]:
+    """(Kp, Kd) placing the poles of ``ẍ = b·u``, ``u = −Kp x − Kd ẋ`` (scipy's place_poles)."""
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    B = np.array([[0.0], [b]])
+    K = place_poles(A, B, np.asarray(poles)).gain_matrix
+    return float(K[0, 0]), float(K[0, 1])
+
+
+def _pair(natural_frequency: float, damping: float) -> np.ndarray:
+    """The roots of ``s² + 2ζω_n s + ω_n²``."""
+    return np.roots([1.0, 2.0 * damping * natural_frequency, natural_frequency**2])
+
+
+def _natural_frequency(poles: np.ndarray) -> float:
+    """ω_n = √(product of the two poles) of a second-order pair."""
+    return float(np.sqrt(np.real(np.prod(poles))))
+
+
+#: The report's gains as printed (§4.1).
+_REPORT_KP_Z, _REPORT_KD_Z, _REPORT_KP_ATT, _REPORT_KD_ATT = 0.1, 1.0, 0.01, 0.01
+#: Height error poles of the report: roots of s² + Kd_z s + Kp_z (−0.113, −0.887).
+REPORT_Z_POLES = np.roots([1.0, _REPORT_KD_Z, _REPORT_KP_Z])
+#: Attitude poles of the report per axis on its own inertia: roots of s² + (Kd/I) s + Kp/I (−0.568 ± 0.902j).
+REPORT_ATTITUDE_POLES = np.roots(
+    [
+        1.0,
+        _REPORT_KD_ATT / hexacopter.PRESETS["report"].inertia_xx,
+        _REPORT_KP_ATT / hexacopter.PRESETS["report"].inertia_xx,
+    ]
+)
+
+
+def _position_gains(attitude_poles: np.ndarray, position_poles: np.ndarray | None) -> tuple[float, float]:
+    if position_poles is None:
+        wn = POSITION_BANDWIDTH_RATIO * _natural_frequency(attitude_poles)
+        position_poles = _pair(wn, POSITION_DAMPING)
+    return _place_double_integrator(position_poles, 1.0)
+
+
+def report_gains() -> Gains:
+    """The report's gains: Kp_z 0.1, Kd_z 1.0, Kp = Kd = 0.01 on every Euler angle (for ``report``).
+
+    The position loop (not in the report) is designed for the report's attitude poles (see the module
+    docstring): ω_n = 0.25·1.066 rad/s, ζ = 0.9.
+    """
+    kp_xy, kd_xy = _position_gains(REPORT_ATTITUDE_POLES, None)
+    return Gains(
+        kp_z=_REPORT_KP_Z,
+        kd_z=_REPORT_KD_Z,
+        kp_attitude=(_REPORT_KP_ATT,) * 3,
+        kd_attitude=(_REPORT_KD_ATT,) * 3,
+        kp_position=kp_xy,
+        kd_position=kd_xy,
+    )
+
+
+def design_gains(
+    params: hexacopter.Params,
+    attitude_poles: np.ndarray | None = None,
+    z_poles: np.ndarray | None = None,
+    position_poles: np.ndarray | None = None,
+) -> Gains:
+    """Gains for ``params`` by pole placement; by default the report's closed loop transplanted.
+
+    Each channel is a double integrator after the linearisation: height ``z̈ = u`` (b = 1), attitude axis i
+    ``η̈_i = τ_i / I_ii`` (b = 1/I_ii, the near-level model), position ``ẍ = a`` (b = 1). The default poles
+    are the report's own (:data:`REPORT_Z_POLES`, :data:`REPORT_ATTITUDE_POLES`), so the attitude gains are
+    the report's 0.01 scaled by ``I_ii/8.8e−3`` (``Kp = Kd = 1.136·I_ii``) and ``design_gains(report)``
+    equals the report's gains; the position poles default to ω_n = 0.25·ω_n(attitude), ζ = 0.9.
+
+    Args:
+        params: The vehicle.
+        attitude_poles: Two poles (rad/s) for every attitude axis.
+        z_poles: Two poles for the height error.
+        position_poles: Two poles for the x, y errors of the outer loop.
+    """
+    att = REPORT_ATTITUDE_POLES if attitude_poles is None else np.asarray(attitude_poles)
+    zp = REPORT_Z_POLES if z_poles is None else np.asarray(z_poles)
+    kp_z, kd_z = _place_double_integrator(zp, 1.0)
+    axes = [_place_double_integrator(att, 1.0 / inertia) for inertia in params.inertia_diagonal]
+    kp_xy, kd_xy = _position_gains(att, position_poles)
+    return Gains(
+        kp_z=kp_z,
+        kd_z=kd_z,
+        kp_attitude=tuple(k[0] for k in axes),
+        kd_attitude=tuple(k[1] for k in axes),
+        kp_position=kp_xy,
+        kd_position=kd_xy,
+    )
+
+
+def hover_gains(params: hexacopter.Params, attitude_frequency: float = 8.0, attitude_damping: float = 0.8) -> Gains:
+    """Faster gains for holding a full pose (Hover task), designed from bandwidths by pole placement.
+
+    The report's loops are too slow for a 3-D setpoint: with its height poles a 1 m height error is still
+    0.37 m after 10 s, and with its attitude poles no PD outer loop decays faster than e^(−0.28 t).
+    Design rule: attitude ω_n = 8 rad/s, ζ = 0.8 (a fifth of the Firefly's motor bandwidth 1/τ_m = 40 rad/s,
+    so the lag costs ≈ 11° of phase); height and position ω_n a quarter of that (2 rad/s), ζ = 0.9.
+
+    Args:
+        params: The vehicle.
+        attitude_frequency: ω_n of every attitude axis (rad/s).
+        attitude_damping: ζ of every attitude axis.
+    """
+    att = _pair(attitude_frequency, attitude_damping)
+    outer = _pair(POSITION_BANDWIDTH_RATIO * attitude_frequency, POSITION_DAMPING)
+    return design_gains(params, attitude_poles=att, z_poles=outer, position_poles=outer)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Control law
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles wrapped to (−π, π]."""
+    return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
+
+
+def _matvec(M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    # M @ v as product and sum: rounds the same for one state and a batch (BLAS does not).
+    return np.sum(M * v[..., None, :], axis=-1)
+
+
+def _gimbal_guard(eta: np.ndarray) -> np.ndarray:
+    """η with θ kept ``_GIMBAL_MARGIN`` inside ±π/2, where ``W(η)`` (its 1/cos θ) is singular."""
+    out = np.array(eta, dtype=float)
+    out[..., 1] = np.clip(out[..., 1], -np.pi / 2 + _GIMBAL_MARGIN, np.pi / 2 - _GIMBAL_MARGIN)
+    return out
+
+
+def control_law(
+    position: np.ndarray,
+    velocity: np.ndarray,
+    rotation: np.ndarray,
+    body_rates: np.ndarray,
+    reference: Reference,
+    params: hexacopter.Params,
+    gains: Gains,
+    position_loop: bool = False,
+) -> np.ndarray:
+    """Rotor speeds of the feedback-linearising controller (module docstring), batch-first and pure.
+
+    Args:
+        position: ξ, world (m), shape ``(..., 3)``.
+        velocity: ξ̇, world (m/s), shape ``(..., 3)``.
+        rotation: R body → world, shape ``(..., 3, 3)``.
+        body_rates: ν (rad/s), shape ``(..., 3)``.
+        reference: Desired position/velocity/acceleration (height channel, and x, y with the position loop),
+            attitude ``R_d`` and body rates ``ω_d`` (only the yaw of ``R_d`` with the position loop).
+        params: The vehicle.
+        gains: The gains.
+        position_loop: Add the outer x, y loop (not in the report).
+
+    Returns:
+        Rotor speeds (rad/s) in ``[0, ω_max]``, shape ``(..., 6)``: the command of the env.
+    """
+    p = np.asarray(position, dtype=float)
+    v = np.asarray(velocity, dtype=float)
+    R = np.asarray(rotation, dtype=float)
+    nu = np.asarray(body_rates, dtype=float)
+    g = params.gravity
+
+    eta = rot_to_euler_zyx(R)
+    eta_dot = _matvec(euler_zyx_rate_matrix(_gimbal_guard(eta)), nu)
+
+    # Height: invert z̈ = −g + (T/m) R33 for z̈ = u_z.
+    u_z = (
+        reference.acceleration[..., 2]
+        + gains.kp_z * (reference.position[..., 2] - p[..., 2])
+        + gains.kd_z * (reference.velocity[..., 2] - v[..., 2])
+    )
+    f_z = u_z + g
+    r33 = np.maximum(R[..., 2, 2], gains.r33_min)
+    thrust = np.clip(params.mass * f_z / r33, 0.0, params.max_thrust)
+
+    # Desired Euler angles and rates: from the reference, or roll/pitch from the outer position loop.
+    eta_ref = rot_to_euler_zyx(reference.rotation)
+    omega_d = np.asarray(reference.body_rates, dtype=float)
+    if np.any(omega_d):
+        eta_dot_ref = _matvec(euler_zyx_rate_matrix(_gimbal_guard(eta_ref)), omega_d)
+    else:  # the common setpoint case; W(η_d)·0 = 0 (W is finite after the guard)
+        eta_dot_ref = np.zeros(omega_d.shape[:-1] + (3,))
+    batch = np.broadcast_shapes(eta.shape, eta_ref.shape)
+    eta_d = np.array(np.broadcast_to(eta_ref, batch))
+    eta_dot_d = np.array(np.broadcast_to(eta_dot_ref, batch))
+    if position_loop:
+        a = (
+            reference.acceleration[..., :2]
+            + gains.kp_position * (reference.position[..., :2] - p[..., :2])
+            + gains.kd_position * (reference.velocity[..., :2] - v[..., :2])
+        )
+        # The loop cannot ask for a downward or weightless thrust: keep f_z ≥ g/2 for the tilt only.
+        f_tilt = np.maximum(f_z, 0.5 * g)
+        a_max = f_tilt * np.tan(gains.max_tilt)
+        norm = np.linalg.norm(a, axis=-1)
+        a = a * (np.minimum(1.0, a_max / np.maximum(norm, 1e-300)))[..., None]
+        c, s = np.cos(eta[..., 2]), np.sin(eta[..., 2])
+        ax = c * a[..., 0] + s * a[..., 1]
+        ay = -s * a[..., 0] + c * a[..., 1]
+        eta_d[..., 0] = -np.arctan2(ay, np.hypot(ax, f_tilt))
+        eta_d[..., 1] = np.arctan2(ax, f_tilt)
+        eta_dot_d[..., :2] = 0.0
+
+    e = eta_d - eta
+    e[..., 2] = _wrap(e[..., 2])
+    torque = np.asarray(gains.kp_attitude) * e + np.asarray(gains.kd_attitude) * (eta_dot_d - eta_dot)
+    return hexacopter.rotor_speeds_from_wrench(thrust, torque, params)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Policy
+class HexacopterFeedbackLinearization(BaselinePolicy):
+    """The report's hexacopter controller as an SB3-style policy over the env's observation.
+
+    Args:
+        env: The hexacopter env.
+        position_loop: Add the outer x, y position loop (needed for Hover; not in the report).
+        gains: Gains; default :func:`hover_gains` with the position loop, else :func:`design_gains` (which
+            equals :func:`report_gains` on the ``report`` preset).
+    """
+
+    def __init__(self, env: Any, position_loop: bool = True, gains: Gains | None = None) -> None:
+        super().__init__(env)
+        self.position_loop = bool(position_loop)
+        if gains is None:
+            gains = hover_gains(self.params) if self.position_loop else design_gains(self.params)
+        self.gains = gains
+
+    def reset_state(self, batch: int, mask: np.ndarray | None = None) -> None:
+        """The law is static: the state is an empty ``(batch, 0)`` array that only records the batch size."""
+        self._ctrl_state = np.zeros((batch, 0))
+
+    def control(self, obs: dict[str, Any]) -> np.ndarray:
+        """Rotor-speed command (N, 6) in rad/s from decoded observations (world p, v; R; body ν; reference)."""
+        return control_law(
+            obs["position"],
+            obs["velocity"],
+            obs["rotation"],
+            obs["body_rates"],
+            obs["reference"],
+            self.params,
+            self.gains,
+            self.position_loop,
+        )
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Report reproduction
+#: The report's reference: z_d = cos t, x_d = y_d = 0, η_d = 0.
+REPORT_TRAJECTORY = Sinusoid(amplitude=(0.0, 0.0, 1.0), frequency=(0.0, 0.0, 1.0), name="report z = cos t")
+
+
+def report_initial_state(params: hexacopter.Params, z0: float = 1.0) -> np.ndarray:
+    """The report's initial condition: ξ = (0, 0, z0), η = (0.5, 0.5, 0.5), zero velocities."""
+    R0 = euler_zyx_to_rot(np.array([0.5, 0.5, 0.5]))
+    return hexacopter.make_state(np.array([0.0, 0.0, z0]), np.zeros(3), R0, np.zeros(3), params)
+
+
+def closed_loop(
+    params: hexacopter.Params,
+    gains: Gains,
+    state0: np.ndarray,
+    t_final: float,
+    control_dt: float = 1e-3,
+    substeps: int = 1,
+    trajectory: Any = REPORT_TRAJECTORY,
+    position_loop: bool = False,
+) -> Trajectory:
+    """Simulate the controller on the vehicle model (RK4, zero-order hold); ``state0`` may be a batch."""
+
+    def controller(t: float, x: np.ndarray) -> np.ndarray:
+        ref = trajectory(np.asarray(t))
+        return control_law(
+            hexacopter.position(x),
+            hexacopter.velocity(x),
+            hexacopter.rotation(x),
+            hexacopter.body_rates(x),
+            ref,
+            params,
+            gains,
+            position_loop,
+        )
+
+    return simulate(hexacopter, state0, controller, params, t_final, control_dt, substeps)
+
+
+def _euler(traj: Trajectory) -> np.ndarray:
+    return rot_to_euler_zyx(hexacopter.rotation(traj.states))
+
+
+def _at(traj: Trajectory, t: float) -> int:
+    return int(np.argmin(np.abs(traj.t - t)))
+
+
+def reproduce_report(out_dir: str | Path) -> dict[str, Any]:
+    """Reproduce report §4.1 (figures 4.1–4.5) and run the Firefly with designed gains.
+
+    Runs: the report's closed loop (``report`` preset, report gains, IC z0 = 1, η0 = 0.5 rad each, z_d = cos t,
+    η_d = 0, 1 ms control and RK4 step, 20 s); the Firefly without and with its 25 ms motor lag under
+    :func:`design_gains` (same task, 20 s); the Firefly with the report's unscaled 0.01 gains (60 s); and the
+    Firefly (with lag) holding hover from a 1 m offset in x, y, z with the position loop and
+    :func:`hover_gains` at the env's rates (100 Hz control, 1 kHz RK4, 15 s).
+
+    Args:
+        out_dir: Folder for the PNG figures (created).
+
+    Returns:
+        Key numbers (Euler angles at 5, 10, 20 s; peak rotor speed; max |e_z|; Firefly attitude at 10 s;
+        hover errors) and the figure paths under ``"figures"``.
+    """
+    out = Path(out_dir)
+    rep = hexacopter.PRESETS["report"]
+    traj = closed_loop(rep, report_gains(), report_initial_state(rep), 20.0)
+    eta = _euler(traj)
+    pos = hexacopter.position(traj.states)
+    ref = REPORT_TRAJECTORY(traj.t)
+    e_z = ref.position[:, 2] - pos[:, 2]
+    dep = ("Departures from the report: corrected torque coefficients (√3/2·k·l, k·l with ½) and gyroscopic "
+           "signs (PHYSICS.md §2); z_d = cos t really applied (the author's Simulink had z_d ≡ 0); RK4 with "
+           "1 ms zero-order hold instead of Simulink's 1e−4 s fixed step.")  # fmt: skip
+    figs = {
+        "fig4_1_z": plotting.plot_timeseries(
+            traj.t, {"z": pos[:, 2], "ref z_d = cos t": ref.position[:, 2]}, "z [m]",
+            "Fig. 4.1: Z coordinate vs time (report preset)", out / "hexacopter_fig4_1_z.png", caption=dep),
+        "fig4_2_error": plotting.plot_timeseries(
+            traj.t, {"|e_z| = |z_d − z|": np.abs(e_z) + 1e-16}, "|e_z| [m]",
+            "Fig. 4.2: error on Z vs time", out / "hexacopter_fig4_2_ez.png", logy=True,
+            caption=dep + f" max |e_z| = {np.max(np.abs(e_z)):.3g} m ≈ 0.86·h for the 1 ms hold."),
+        "fig4_3_euler": plotting.plot_timeseries(
+            traj.t, {"φ": eta[:, 0], "θ": eta[:, 1], "ψ": eta[:, 2]}, "angle [rad]",
+            "Fig. 4.3: Euler angles (ZYX) vs time", out / "hexacopter_fig4_3_euler.png", caption=dep),
+        "fig4_4_trajectory": plotting.plot_trajectory_3d(
+            pos, hexacopter.rotation(traj.states), "Fig. 4.4: trajectory (blue) and z reference (red)",
+            out / "hexacopter_fig4_4_trajectory.png", n_frames=0,
+            reference=np.stack([pos[:, 0], pos[:, 1], ref.position[:, 2]], -1)),
+        "fig4_5_orientation": plotting.plot_trajectory_3d(
+            pos[:3001], hexacopter.rotation(traj.states[:3001]), "Fig. 4.5: orientation along the first 3 s",
+            out / "hexacopter_fig4_5_orientation.png", n_frames=16, axis_length=0.15),
+    }  # fmt: skip
+
+    ff = hexacopter.PRESETS["firefly"]
+    ff_nolag = replace(ff, motor_time_constant=0.0)
+    results_ff = {}
+    for label, prm in (("firefly_no_lag", ff_nolag), ("firefly_lag", ff)):
+        tr = closed_loop(prm, design_gains(prm), report_initial_state(prm), 20.0)
+        eta_ff = _euler(tr)
+        results_ff[label] = {
+            "euler_10s": eta_ff[_at(tr, 10.0)].tolist(),
+            "max_abs_euler_after_10s": float(np.max(np.abs(eta_ff[_at(tr, 10.0) :]))),
+            "max_rotor_speed": float(np.max(tr.inputs)),
+        }
+        figs[f"{label}_euler"] = plotting.plot_timeseries(
+            tr.t, {"φ": eta_ff[:, 0], "θ": eta_ff[:, 1], "ψ": eta_ff[:, 2]}, "angle [rad]",
+            f"Firefly ({'25 ms motor lag' if prm.has_motor_lag else 'no motor lag'}): report task, designed gains",
+            out / f"hexacopter_{label}_euler.png",
+            caption="Gains placed at the report's normalised poles: Kp = Kd = 1.136·I_ii (not in the report).",
+        )  # fmt: skip
+    tr = closed_loop(ff_nolag, report_gains(), report_initial_state(ff_nolag), 60.0)
+    eta_rg = _euler(tr)
+    results_ff["firefly_report_gains_psi_60s"] = float(eta_rg[-1, 2])
+    figs["firefly_report_gains_euler"] = plotting.plot_timeseries(
+        tr.t, {"φ": eta_rg[:, 0], "θ": eta_rg[:, 1], "ψ": eta_rg[:, 2]}, "angle [rad]",
+        "Firefly with the report's unscaled 0.01 gains: slow and oscillatory",
+        out / "hexacopter_firefly_report_gains_euler.png")  # fmt: skip
+
+    hover = hover_from_offset(ff, path=out / "hexacopter_hover_position_loop.png")
+    figs["hover_position_loop"] = hover.pop("figure")
+
+    return {
+        "report": {
+            "euler_5s": eta[_at(traj, 5.0)].tolist(),
+            "euler_10s": eta[_at(traj, 10.0)].tolist(),
+            "euler_20s": eta[-1].tolist(),
+            "max_rotor_speed": float(np.max(traj.inputs)),
+            "max_abs_ez": float(np.max(np.abs(e_z))),
+        },
+        **results_ff,
+        "hover": hover,
+        "figures": {k: str(v) for k, v in figs.items()},
+    }
+
+
+def hover_from_offset(
+    params: hexacopter.Params,
+    offset: tuple[float, float, float] = (1.0, 1.0, 1.0),
+    t_final: float = 15.0,
+    path: str | Path | None = None,
+) -> dict[str, Any]:
+    """Hold hover at the origin from a position offset with the position loop and :func:`hover_gains`.
+
+    At the env's rates (100 Hz control, 10 RK4 sub-steps), level attitude reference.
+
+    Args:
+        params: The vehicle.
+        offset: Initial position (m); the setpoint is the origin.
+        t_final: Duration (s).
+        path: Where to draw the figure (position and tilt vs time); ``None``: no figure.
+
+    Returns:
+        The position error norm at 5 s, 10 s and the end, the per-axis maximum |error| after 10 s, the peak
+        tilt and rotor speed, and ``"figure"`` (the PNG path, or ``None``).
+    """
+    state0 = hexacopter.make_state(np.asarray(offset, float), np.zeros(3), np.eye(3), np.zeros(3), params)
+
+    def setpoint(t: np.ndarray) -> Reference:
+        return Reference.setpoint(np.zeros(np.shape(t) + (3,)))
+
+    tr = closed_loop(params, hover_gains(params), state0, t_final, 0.01, 10, setpoint, position_loop=True)
+    pos = hexacopter.position(tr.states)
+    tilt = np.arccos(np.clip(hexacopter.rotation(tr.states)[:, 2, 2], -1.0, 1.0))
+
+    figure = None
+    if path is not None:
+        figure = plotting.plot_timeseries(
+            tr.t, {"x": pos[:, 0], "y": pos[:, 1], "z": pos[:, 2], "tilt [rad]": tilt}, "error [m] / tilt [rad]",
+            f"Hexacopter hover from a {tuple(offset)} m offset: position loop + hover gains", path,
+            caption="Outer PD position loop and faster designed gains: an addition to the report's controller.",
+        )  # fmt: skip
+    k10 = _at(tr, 10.0)
+    return {
+        "position_error_5s": float(np.linalg.norm(pos[_at(tr, 5.0)])),
+        "position_error_10s": float(np.linalg.norm(pos[k10])),
+        "position_error_end": float(np.linalg.norm(pos[-1])),
+        "max_abs_error_after_10s": np.max(np.abs(pos[k10:]), axis=0).tolist(),
+        "max_tilt": float(np.max(tilt)),
+        "max_rotor_speed": float(np.max(tr.inputs)),
+        "figure": None if figure is None else str(figure),
+    }
+
+
+def open_loop(out_dir: str | Path, t_final: float = 3.0, differential: float = 1e-3) -> dict[str, Any]:
+    """Report §3.3.2: open-loop run of the ``report`` preset with fixed rotor speeds.
+
+    The rotors run at hover speed with a small roll differential, ``ω = ω_h·(1, 1+δ, 1+δ, 1, 1−δ, 1−δ)``:
+    rotors 2, 3 (left) speed up, 5, 6 (right) slow down, so τ_x = (√3/2)·k·l·ω_h²·8δ > 0 rolls the left side
+    up (φ grows) and the tilted thrust pushes the vehicle towards −y. Starts level at rest.
+
+    Args:
+        out_dir: Folder for the figures.
+        t_final: Duration (s).
+        differential: δ.
+
+    Returns:
+        The initial roll acceleration (model and formula), final Euler angles and position, figure paths.
+    """
+    p = hexacopter.PRESETS["report"]
+    wh = hexacopter.hover_rotor_speed(p)
+    u = wh * (1.0 + differential * np.array([0.0, 1.0, 1.0, 0.0, -1.0, -1.0]))
+    x0 = hexacopter.hover_state(p)
+    tr = simulate(hexacopter, x0, lambda t, x: u, p, t_final, 1e-3)
+    eta = _euler(tr)
+    pos = hexacopter.position(tr.states)
+    out = Path(out_dir)
+    figs = {
+        "euler": plotting.plot_timeseries(
+            tr.t, {"φ": eta[:, 0], "θ": eta[:, 1], "ψ": eta[:, 2]}, "angle [rad]",
+            f"Open loop (report §3.3.2): hover speeds with roll differential δ = {differential}",
+            out / "hexacopter_open_loop_euler.png"),
+        "position": plotting.plot_timeseries(
+            tr.t, {"x": pos[:, 0], "y": pos[:, 1], "z": pos[:, 2]}, "position [m]",
+            "Open loop: position", out / "hexacopter_open_loop_position.png"),
+        "trajectory": plotting.plot_trajectory_3d(
+            pos, hexacopter.rotation(tr.states), "Open loop: trajectory and body axes",
+            out / "hexacopter_open_loop_trajectory.png"),
+    }  # fmt: skip
+    roll_acc_formula = (
+        (np.sqrt(3.0) / 2.0)
+        * p.thrust_coefficient
+        * p.arm_length
+        * wh[0] ** 2
+        * (2.0 * (1.0 + differential) ** 2 - 2.0 * (1.0 - differential) ** 2)
+        / p.inertia_xx
+    )
+    return {
+        "initial_roll_acceleration_model": float(hexacopter.derivative(x0, u, p)[10]),
+        "initial_roll_acceleration_formula": float(roll_acc_formula),
+        "euler_end": eta[-1].tolist(),
+        "position_end": pos[-1].tolist(),
+        "figures": {k: str(v) for k, v in figs.items()},
+    }

@@ -1,0 +1,473 @@
+"""Hexacopter: six fixed-pitch rotors in three counter-rotating pairs (report §3.3; Alaimo et al. 2013).
+
+Frames (DESIGN.md): world z up (gravity −z); body x forward, y left, z up along the thrust. The attitude is a
+unit quaternion ``q = (q0, q1, q2, q3)`` (Hamilton, scalar first, body → world) as in the report; ``R(q)`` is
+the report's matrix ``Q`` and ``ν = (p, q, r)`` are body rates.
+
+Geometry. Rotor ``i`` sits at ``l·(cos θ_i, sin θ_i, 0)`` in body axes and spins about ``+z_B`` with sign
+``s_i`` (+1: counter-clockwise seen from above). The allocation (mixer) is DERIVED from this geometry, not
+typed in: rotor i produces the force ``(0, 0, k ω_i²)`` at its hub, so ``r_i × f_i`` gives
+``τ_x = Σ k l sin θ_i ω_i²`` and ``τ_y = −Σ k l cos θ_i ω_i²``; its reaction torque about ``z_B`` is
+``−s_i (b ω_i² + I_r ω̇_i)`` (the motor drives the rotor against its drag and accelerates it; the body gets
+the opposite torque). For the report's layout, ``θ_i = (i−1)·60°`` and ``s = (+1, −1, +1, −1, +1, −1)``,
+this reproduces the corrected formulas of PHYSICS.md §2 (the report's 3/4 and 1/4 coefficients are typos):
+
+    τ_x = (√3/2)·k·l·(ω2² + ω3² − ω5² − ω6²)
+    τ_y = k·l·(−ω1² − ½ω2² + ½ω3² + ω4² + ½ω5² − ½ω6²)
+    τ_z = −Σ s_i·(b·ω_i² + I_r·ω̇_i)
+
+Model (PHYSICS.md §2)::
+
+    T = k Σ ω_i²
+    m ξ̈ = −m g e3 + R(q)·(0, 0, T)
+    I ν̇ = −ν × Iν − Γ + τ,      Γ = I_r·ν × (0, 0, ω_Γ),   ω_Γ = Σ s_i ω_i
+    q̇ = E(q)·ν                  (E = spatial.quat_rate_matrix; q renormalised by :func:`project`)
+    ω̇_i = (ω_cmd,i − ω_i)/τ_m   (only with motor lag, ``motor_time_constant > 0``)
+
+The gyroscopic term uses the same spin signs as the drag torque, so the total angular momentum
+``H = R·(Iν + I_r ω_Γ e3)`` of body plus rotors is conserved when no aerodynamic torque acts (tested).
+Without motor lag the rotor speeds are the inputs and jump at each control instant, so ``ω̇_i`` and the
+``I_r ω̇_i`` term are zero between jumps (an impulse at a jump is not modelled, as in the report).
+Thrust is ``k ω²`` for the inputs' range ``[0, ω_max]``; negative rotor speeds are outside the model.
+
+State layout. Without motor lag ``STATE_SIZE = 13``; with motor lag the six actual rotor speeds are appended,
+so the size depends on the parameters: use :func:`state_size(params) <state_size>`.
+
+    ======  ==============================================  =========
+    Index   Quantity                                        Unit
+    ======  ==============================================  =========
+    0:3     position ξ, world                               m
+    3:6     velocity ξ̇, world                               m/s
+    6:10    quaternion q (scalar first, body → world)       –
+    10:13   body rates ν = (p, q, r)                        rad/s
+    13:19   rotor speeds ω_1..ω_6 (motor lag only)          rad/s
+    ======  ==============================================  =========
+
+Inputs (``INPUT_SIZE = 6``): rotor speeds ``ω_1..ω_6`` (rad/s), without lag the actual speeds, with lag the
+commanded speeds. The env's physical command is the same six speeds in ``[0, ω_max]``
+(:func:`command_to_inputs` is the identity; a command outside the bounds is clipped by the env, not here).
+
+Motor lag is a parameter, ``motor_time_constant`` (s); ``0`` switches it off. The ``firefly`` preset has the
+RotorS lag of 0.025 s; the lag-free variant is ``dataclasses.replace(PRESETS["firefly"],
+motor_time_constant=0.0)`` (a state built for one variant does not fit the other: 19 vs 13 entries).
+
+Sources of the parameters:
+- ``report``: the author's parameter file (GitHub ``zlingBryan/GIT_RWVTOLs``, Luukkonen 2011 quadrotor
+  numbers, PHYSICS.md §4): m 0.468 kg, I = 8.8e−3·I₃ kg·m², I_r 3.36e−5 kg·m², k 2.98e−6 N·s², b 1.14e−7
+  N·m·s², l 0.225 m, no motor lag, the report's layout (rotors at 0°, 60°, …). The report gives no speed
+  limit; ``ω_max = 1000 rad/s`` is chosen (3.9× hover thrust; hover ω ≈ 506.7 rad/s and the report's closed
+  loop peaks at ≈ 556 rad/s, so the limit never binds on the report's task).
+- ``firefly``: AscTec Firefly of RotorS (``rotors_description/urdf/firefly.xacro``): m 1.5 kg,
+  I = diag(0.0347563, 0.0458929, 0.0977) kg·m², arm 0.215 m, motor constant k 8.54858e−6 N·s², moment
+  constant 0.016 m (so b = 0.016·k), ω_max 838 rad/s, motor time constant 0.025 s (up and down), rotors at
+  30°, 90°, 150°, 210°, 270°, 330° (front-left, left, back-left, back-right, right, front-right) spinning
+  ccw, cw, ccw, cw, ccw, cw, i.e. s = (+1, −1, +1, −1, +1, −1); RotorS's drag moment ``−s·k_m·f`` matches
+  the sign used here. I_r = 4.26e−6 kg·m² is RotorS's rotor box (0.1 × 0.015 × 0.003 m, 5 g) without its
+  ×10 simulation "slowdown" mass. RotorS's rotor hub height (0.037 m) does not change the torques of
+  vertical thrust and is not modelled. Note: RotorS's inertia violates the rigid-body triangle inequality
+  (I_xx + I_yy = 0.0806 < I_zz = 0.0977), so it is not checked here; the equations stay well posed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from functools import lru_cache
+
+import numpy as np
+
+from rwvtol_gym.spatial import normalize_quat, quat_rate_matrix, quat_to_rot, rot_to_quat
+
+#: State size without motor lag; with lag it is 19 (see :func:`state_size`).
+STATE_SIZE = 13
+INPUT_SIZE = 6
+INPUT_NAMES = tuple(f"rotor_speed_{i}" for i in range(1, 7))
+COMMAND_NAMES = INPUT_NAMES
+#: Size of the optional rotor-speed block appended to the state with motor lag.
+ROTOR_STATE_SIZE = 6
+
+#: The report's layout: rotor i at (i−1)·60°, spins alternating from counter-clockwise.
+REPORT_ROTOR_ANGLES = tuple(float(a) for a in np.deg2rad(np.arange(6) * 60.0))
+#: RotorS Firefly: rotors at 30°, 90°, …, 330° (front-left first, counter-clockwise seen from above).
+FIREFLY_ROTOR_ANGLES = tuple(float(a) for a in np.deg2rad(30.0 + np.arange(6) * 60.0))
+ALTERNATING_SPINS = (1, -1, 1, -1, 1, -1)
+
+_P, _V, _Q, _W, _RS = slice(0, 3), slice(3, 6), slice(6, 10), slice(10, 13), slice(13, 19)
+_E3 = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class Params:
+    """Physical parameters of the hexacopter (see the module docstring for sources)."""
+
+    mass: float  # m, kg
+    inertia_xx: float  # I[0, 0], kg·m²
+    inertia_yy: float  # I[1, 1], kg·m²
+    inertia_zz: float  # I[2, 2], kg·m²
+    rotor_inertia: float  # I_r, inertia of one rotor about its spin axis, kg·m²
+    thrust_coefficient: float  # k, thrust per rotor = k·ω², N·s²
+    drag_coefficient: float  # b, drag torque per rotor = b·ω², N·m·s²
+    arm_length: float  # l, distance CoM → rotor hub, m
+    max_rotor_speed: float  # ω_max, largest rotor speed, rad/s
+    motor_time_constant: float = 0.0  # τ_m, first-order motor lag (0: none), s
+    rotor_angles: tuple[float, ...] = REPORT_ROTOR_ANGLES  # θ_i, hub azimuths in body axes, rad
+    spin_directions: tuple[int, ...] = ALTERNATING_SPINS  # s_i, +1 ccw along +z_B, −1 cw
+    gravity: float = 9.81  # g, m/s²
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = np.asarray(getattr(self, f.name), dtype=float)
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f"Params.{f.name} must be finite, got {getattr(self, f.name)}")
+        positive = ("mass", "inertia_xx", "inertia_yy", "inertia_zz", "thrust_coefficient", "arm_length",
+                    "max_rotor_speed")  # fmt: skip
+        for name in positive:
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"Params.{name} must be > 0, got {getattr(self, name)}")
+        # Zero drag, rotor inertia or gravity are idealisations the invariance tests use.
+        for name in ("rotor_inertia", "drag_coefficient", "motor_time_constant", "gravity"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"Params.{name} must be >= 0, got {getattr(self, name)}")
+        if len(self.rotor_angles) != 6:
+            raise ValueError(f"Params.rotor_angles must have 6 entries (rad), got {len(self.rotor_angles)}")
+        if len(self.spin_directions) != 6 or any(s not in (1, -1) for s in self.spin_directions):
+            raise ValueError(f"Params.spin_directions must be 6 entries of +1 or -1, got {self.spin_directions}")
+        # Full rank of the unit-coefficient mixer: thrust, roll, pitch and yaw must all be commandable.
+        theta = np.asarray(self.rotor_angles, dtype=float)
+        unit = np.stack([np.ones(6), np.sin(theta), np.cos(theta), np.asarray(self.spin_directions, float)])
+        if np.linalg.matrix_rank(unit, tol=1e-9) < 4:
+            raise ValueError(
+                "Params.rotor_angles/spin_directions must give an allocation of rank 4 (thrust, roll, pitch "
+                f"and yaw independent), got angles {self.rotor_angles} and spins {self.spin_directions}"
+            )
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """Body inertia matrix I (kg·m²), shape ``(3, 3)``."""
+        return np.diag([self.inertia_xx, self.inertia_yy, self.inertia_zz])
+
+    @property
+    def inertia_diagonal(self) -> np.ndarray:
+        """(I_xx, I_yy, I_zz) (kg·m²), shape ``(3,)``."""
+        return np.array([self.inertia_xx, self.inertia_yy, self.inertia_zz])
+
+    @property
+    def has_motor_lag(self) -> bool:
+        """Whether the rotor speeds are states (``motor_time_constant > 0``)."""
+        return self.motor_time_constant > 0.0
+
+    @property
+    def spins(self) -> np.ndarray:
+        """Spin signs s_i as floats, shape ``(6,)``."""
+        return np.asarray(self.spin_directions, dtype=float)
+
+    @property
+    def max_thrust(self) -> float:
+        """6·k·ω_max² (N): thrust with every rotor at full speed."""
+        return 6.0 * self.thrust_coefficient * self.max_rotor_speed**2
+
+
+PRESETS: dict[str, Params] = {
+    "report": Params(
+        mass=0.468,
+        inertia_xx=8.8e-3,
+        inertia_yy=8.8e-3,
+        inertia_zz=8.8e-3,
+        rotor_inertia=3.36e-5,
+        thrust_coefficient=2.98e-6,
+        drag_coefficient=1.14e-7,
+        arm_length=0.225,
+        max_rotor_speed=1000.0,
+    ),
+    "firefly": Params(
+        mass=1.5,
+        inertia_xx=0.0347563,
+        inertia_yy=0.0458929,
+        inertia_zz=0.0977,
+        rotor_inertia=4.26e-6,
+        thrust_coefficient=8.54858e-6,
+        drag_coefficient=0.016 * 8.54858e-6,
+        arm_length=0.215,
+        max_rotor_speed=838.0,
+        motor_time_constant=0.025,
+        rotor_angles=FIREFLY_ROTOR_ANGLES,
+    ),
+}
+
+
+def get_params(name_or_params: str | Params) -> Params:
+    """A ``Params`` from a preset name (``"report"``, ``"firefly"``) or a ``Params`` (returned as is).
+
+    Raises:
+        ValueError: For an unknown preset name (the message lists the known names).
+    """
+    if isinstance(name_or_params, Params):
+        return name_or_params
+    if name_or_params not in PRESETS:
+        raise ValueError(f"unknown hexacopter preset {name_or_params!r}; known: {sorted(PRESETS)}")
+    return PRESETS[name_or_params]
+
+
+def state_size(params: Params) -> int:
+    """Length of the state vector: 13, or 19 with motor lag (the rotor speeds are appended)."""
+    return STATE_SIZE + (ROTOR_STATE_SIZE if params.has_motor_lag else 0)
+
+
+def rotor_positions(params: Params) -> np.ndarray:
+    """Rotor hubs ``l·(cos θ_i, sin θ_i, 0)`` in body axes (m), shape ``(6, 3)``."""
+    theta = np.asarray(params.rotor_angles, dtype=float)
+    return params.arm_length * np.stack([np.cos(theta), np.sin(theta), np.zeros(6)], axis=-1)
+
+
+def allocation_matrix(params: Params) -> np.ndarray:
+    """The mixer ``A`` with ``(T, τ_x, τ_y, τ_z) = A·ω²`` (rotor-inertia term excluded), shape ``(4, 6)``.
+
+    Built from the geometry: each rotor's thrust ``f_i = (0, 0, k)·ω_i²`` at ``r_i`` contributes
+    ``r_i × f_i`` to ``(τ_x, τ_y)`` and its drag ``−s_i b ω_i²`` to ``τ_z``.
+    """
+    return _mixer(params).copy()
+
+
+@lru_cache(maxsize=64)
+def _mixer(params: Params) -> np.ndarray:
+    # Cached per (hashable, frozen) Params: derivative() needs it at every RK4 stage.
+    r = rotor_positions(params)
+    f = np.zeros((6, 3))
+    f[:, 2] = params.thrust_coefficient
+    moment = np.cross(r, f)  # (6, 3): r_i × f_i per unit ω_i²
+    moment[:, 2] += -params.spins * params.drag_coefficient
+    A = np.vstack([f[:, 2], moment.T])
+    A.setflags(write=False)
+    return A
+
+
+@lru_cache(maxsize=64)
+def _allocation_pinv(params: Params) -> np.ndarray:
+    P = np.linalg.pinv(_mixer(params))
+    P.setflags(write=False)
+    return P
+
+
+def rotor_speeds_from_wrench(thrust: np.ndarray, torque: np.ndarray, params: Params) -> np.ndarray:
+    """Rotor speeds for a desired thrust and body torque: ``ω² = A⁺·(T, τ)`` clipped to ``[0, ω_max²]``.
+
+    The allocation has rank 4, so inside the bounds the wrench is met exactly; outside, each rotor saturates
+    on its own (no priority between thrust and torques; the clip is what the report's controller does).
+
+    Args:
+        thrust: T (N), shape ``(...)``.
+        torque: (τ_x, τ_y, τ_z) in body axes (N·m), shape ``(..., 3)``.
+        params: The vehicle.
+
+    Returns:
+        Rotor speeds (rad/s), shape ``(..., 6)``.
+    """
+    T = np.asarray(thrust, dtype=float)
+    tau = np.asarray(torque, dtype=float)
+    wrench = np.concatenate([np.broadcast_to(T[..., None], np.broadcast_shapes(T.shape, tau.shape[:-1]) + (1,)),
+                             np.broadcast_to(tau, np.broadcast_shapes(T.shape, tau.shape[:-1]) + (3,))],
+                            axis=-1)  # fmt: skip
+    w2 = _matvec(_allocation_pinv(params), wrench)
+    return np.sqrt(np.clip(w2, 0.0, params.max_rotor_speed**2))
+
+
+def hover_rotor_speed(params: Params) -> np.ndarray:
+    """Rotor speeds that hold a level hover, shape ``(6,)`` (rad/s).
+
+    The minimum-norm solution of ``A·ω² = (m g, 0, 0, 0)``; for the presets' balanced layouts all six are
+    ``√(m g/(6 k))`` (≈ 506.7 rad/s for ``report``, 535.6 rad/s for ``firefly``).
+
+    Raises:
+        ValueError: If that solution needs a negative ``ω²`` or a speed above ``ω_max``.
+    """
+    w2 = _allocation_pinv(params) @ np.array([params.mass * params.gravity, 0.0, 0.0, 0.0])
+    if np.any(w2 < 0.0) or np.any(w2 > params.max_rotor_speed**2):
+        raise ValueError(f"no hover trim within [0, max_rotor_speed={params.max_rotor_speed}] for {params}")
+    return np.sqrt(w2)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Dynamics
+def derivative(state: np.ndarray, inputs: np.ndarray, params: Params) -> np.ndarray:
+    """State derivative of the hexacopter (PHYSICS.md §2), batch-first and pure.
+
+    Args:
+        state: States, shape ``(..., state_size(params))``.
+        inputs: Rotor speeds ``ω`` (no lag) or commanded rotor speeds (lag), rad/s, shape ``(..., 6)``.
+        params: The vehicle.
+
+    Returns:
+        ``ẋ``, shape of the broadcast of ``state`` and ``inputs`` batch dims + ``(state_size(params),)``.
+
+    Raises:
+        ValueError: If the state length does not match ``state_size(params)``.
+    """
+    x = np.asarray(state, dtype=float)
+    u = np.asarray(inputs, dtype=float)
+    n = state_size(params)
+    if x.shape[-1] != n:
+        raise ValueError(f"state must have {n} entries for these params (motor lag: {params.has_motor_lag}), "
+                         f"got {x.shape[-1]}")  # fmt: skip
+    if x.shape[:-1] != u.shape[:-1]:
+        batch = np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
+        x = np.broadcast_to(x, batch + (n,))
+        u = np.broadcast_to(u, batch + (INPUT_SIZE,))
+    v, q, nu = x[..., _V], x[..., _Q], x[..., _W]
+    s = params.spins
+
+    # Rotor speeds: states with motor lag (then ω̇ drives the reaction torque I_r ω̇), inputs without.
+    if params.has_motor_lag:
+        w = x[..., _RS]
+        w_dot = (u - w) / params.motor_time_constant
+    else:
+        w = u
+        w_dot = None
+
+    # Aerodynamic wrench from the geometry-derived mixer: (T, τ_x, τ_y, τ_z).
+    wrench = _matvec(_mixer(params), w * w)
+    T = wrench[..., 0]
+    tau = wrench[..., 1:]
+    if w_dot is not None:
+        # Reaction of accelerating the rotors: −Σ s_i I_r ω̇_i about z_B.
+        tau[..., 2] -= params.rotor_inertia * np.sum(w_dot * s, axis=-1)
+
+    # Translation: m ξ̈ = −m g e3 + R(q)(0, 0, T); only the third column of R is needed.
+    R = quat_to_rot(q)
+    acc = R[..., :, 2] * (T / params.mass)[..., None] - params.gravity * _E3
+
+    # Rotation: I ν̇ = −ν × Iν − Γ + τ with the rotors' gyroscopic torque
+    # Γ = I_r ν × (0, 0, ω_Γ) = I_r ω_Γ (ν_y, −ν_x, 0).
+    inertia = params.inertia_diagonal
+    gyro = params.rotor_inertia * np.sum(w * s, axis=-1)
+    moment = tau - _cross(nu, inertia * nu)
+    moment[..., 0] -= gyro * nu[..., 1]
+    moment[..., 1] += gyro * nu[..., 0]
+    nu_dot = moment / inertia
+
+    q_dot = _matvec(quat_rate_matrix(q), nu)
+    parts = [v, acc, q_dot, nu_dot]
+    if w_dot is not None:
+        parts.append(w_dot)
+    return np.concatenate(parts, axis=-1)
+
+
+def _matvec(M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``M @ v`` over the last axes as an elementwise product and sum.
+
+    Unlike ``@`` (BLAS picks gemv or gemm by shape, with different rounding), this rounds identically for
+    one state and for a batch, so a batch of N gives bit for bit the N single results.
+    """
+    return np.sum(M * v[..., None, :], axis=-1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    # Component form of a × b: np.cross costs ~20 µs per call, several times the rest of a small batch.
+    return np.stack(
+        [a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+         a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+         a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)  # fmt: skip
+
+
+def project(state: np.ndarray) -> np.ndarray:
+    """Renormalise the quaternion (report §3.3.3); the rest of the state is unchanged."""
+    x = np.array(state, dtype=float)
+    x[..., _Q] = normalize_quat(x[..., _Q])
+    return x
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# State construction and access
+def make_state(
+    position: np.ndarray,
+    velocity: np.ndarray,
+    rotation: np.ndarray,
+    body_rates: np.ndarray,
+    params: Params,
+    rotor_speeds: np.ndarray | None = None,
+) -> np.ndarray:
+    """A state from physical quantities, batch-first.
+
+    Args:
+        position: ξ, world (m), shape ``(..., 3)``.
+        velocity: ξ̇, world (m/s), shape ``(..., 3)``.
+        rotation: R body → world, shape ``(..., 3, 3)`` (stored as the quaternion with ``q0 ≥ 0``).
+        body_rates: ν (rad/s), shape ``(..., 3)``.
+        params: The vehicle (decides whether rotor speeds are part of the state).
+        rotor_speeds: Actual rotor speeds (rad/s), shape ``(..., 6)``, used only with motor lag; default
+            the hover speeds (an episode starts with the motors spun up).
+
+    Returns:
+        States, shape ``(..., state_size(params))``.
+    """
+    parts = [np.asarray(position, float), np.asarray(velocity, float),
+             rot_to_quat(np.asarray(rotation, float)), np.asarray(body_rates, float)]  # fmt: skip
+    if params.has_motor_lag:
+        parts.append(hover_rotor_speed(params) if rotor_speeds is None else np.asarray(rotor_speeds, float))
+    batch = np.broadcast_shapes(*(p.shape[:-1] for p in parts))
+    return np.concatenate([np.broadcast_to(p, batch + p.shape[-1:]) for p in parts], axis=-1)
+
+
+def position(state: np.ndarray) -> np.ndarray:
+    """ξ, world (m), shape ``(..., 3)``."""
+    return np.asarray(state)[..., _P]
+
+
+def velocity(state: np.ndarray) -> np.ndarray:
+    """ξ̇, world (m/s), shape ``(..., 3)``."""
+    return np.asarray(state)[..., _V]
+
+
+def quaternion(state: np.ndarray) -> np.ndarray:
+    """q (scalar first, body → world), shape ``(..., 4)``."""
+    return np.asarray(state)[..., _Q]
+
+
+def rotation(state: np.ndarray) -> np.ndarray:
+    """R(q) body → world, shape ``(..., 3, 3)``."""
+    return quat_to_rot(np.asarray(state)[..., _Q])
+
+
+def body_rates(state: np.ndarray) -> np.ndarray:
+    """ν = (p, q, r), body (rad/s), shape ``(..., 3)``."""
+    return np.asarray(state)[..., _W]
+
+
+def rotor_speeds(state: np.ndarray, params: Params | None = None) -> np.ndarray:
+    """Actual rotor speeds (rad/s) of a state with motor lag, shape ``(..., 6)``.
+
+    Raises:
+        ValueError: If the state carries no rotor speeds (no motor lag).
+    """
+    x = np.asarray(state)
+    expected = STATE_SIZE + ROTOR_STATE_SIZE
+    if x.shape[-1] != expected or (params is not None and not params.has_motor_lag):
+        raise ValueError(f"rotor speeds are states only with motor lag (state size {expected}), "
+                         f"got state size {x.shape[-1]}")  # fmt: skip
+    return x[..., _RS]
+
+
+def hover_state(params: Params, position: np.ndarray = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """Level hover at ``position`` (m): zero velocity and rates, q = (1, 0, 0, 0), rotors at hover speed."""
+    p = np.asarray(position, dtype=float)
+    return make_state(p, np.zeros_like(p), np.eye(3), np.zeros_like(p), params)
+
+
+def hover_inputs(params: Params) -> np.ndarray:
+    """Trim inputs: every rotor (commanded) at its hover speed, shape ``(6,)``."""
+    return hover_rotor_speed(params)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The env's physical command: the six rotor speeds
+def command_bounds(params: Params) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the env's command (rotor speeds, rad/s): ``[0, ω_max]`` for each rotor."""
+    return np.zeros(INPUT_SIZE), np.full(INPUT_SIZE, params.max_rotor_speed)
+
+
+def command_to_inputs(command: np.ndarray, params: Params) -> np.ndarray:
+    """Env command → model inputs: the identity (both are the six (commanded) rotor speeds, rad/s)."""
+    return np.array(command, dtype=float)
+
+
+def inputs_to_command(inputs: np.ndarray, params: Params) -> np.ndarray:
+    """Model inputs → env command: the identity (see :func:`command_to_inputs`)."""
+    return np.array(inputs, dtype=float)

@@ -1,0 +1,59 @@
+#!/usr/bin/env python
+"""Train a Stable-Baselines3 agent on an rwvtol env (a thin command line over rwvtol_gym.training).
+
+Example:
+    python train.py --algo ppo --env rwvtol/Hexacopter-Hover-v0 --timesteps 500000 --out agents/ppo/rwvtol/Hexacopter-Hover-v0
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rwvtol_gym.training import ALGOS, TrainConfig, load_hyperparams, train
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--algo", required=True, choices=ALGOS, help="SB3 algorithm")
+    p.add_argument("--env", required=True, help="registered env id, e.g. rwvtol/Hexacopter-Hover-v0")
+    p.add_argument("--timesteps", type=int, default=None, help="total env steps (default: n_timesteps of the YAML)")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--n-envs", type=int, default=None, help="vehicles in the batched env (default: YAML n_envs)")
+    p.add_argument(
+        "--hyperparams", type=Path, default=None, help="YAML keyed by env id (default: agents/hyperparams/ALGO.yml)"
+    )
+    p.add_argument("--out", type=Path, default=None, help="run directory (default: runs/ALGO/ENV)")
+    p.add_argument("--resume", action="store_true", help="continue from the latest checkpoint in --out")
+    p.add_argument("--eval-episodes", type=int, default=20, help="harness episodes after training (0: none)")
+    p.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
+    p.add_argument("--params", default=None, help="airframe preset for the env (default: the env's)")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    hp_path = args.hyperparams or Path(__file__).parent / "agents" / "hyperparams" / f"{args.algo}.yml"
+    hp = load_hyperparams(hp_path, args.env, args.algo)
+    timesteps = args.timesteps if args.timesteps is not None else int(hp.get("n_timesteps", 100_000))
+    cfg = TrainConfig(
+        algo=args.algo,
+        env_id=args.env,
+        hyperparams=hp,
+        timesteps=timesteps,
+        seed=args.seed,
+        n_envs=args.n_envs if args.n_envs is not None else int(hp.get("n_envs", 16)),
+        out=args.out or Path("runs") / args.algo / args.env,
+        resume=args.resume,
+        eval_episodes=args.eval_episodes,
+        progress_bar=not args.no_progress_bar,
+        env_kwargs={} if args.params is None else {"params": args.params},
+    )
+    out = train(cfg)
+    print(f"saved {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
