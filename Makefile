@@ -20,8 +20,8 @@ $(BIN)/.installed: pyproject.toml
 venv: $(BIN)/.installed
 
 demo: venv
-	$(BIN)/python -m rwvtol_gym.report --out $(OUT)
-	$(BIN)/python -m rwvtol_gym.benchmark --out $(OUT) --episodes 5
+	$(BIN)/python -m baselines.report --out $(OUT)/report
+	$(BIN)/python -m rwvtol_gym.benchmark --out $(OUT) --episodes 10
 
 test: venv
 	$(BIN)/python -m pytest -q

@@ -1,0 +1,41 @@
+"""The report's classical controllers as policies with SB3's ``predict`` (built with ``from_env``).
+
+=============  ============================================================  ===============================
+Vehicle        Controller (report section)                                   Policy class
+=============  ============================================================  ===============================
+Helicopter     linear state feedback on the near-hover model (§4.2)          ``HelicopterStateFeedback``
+Hexacopter     feedback linearisation of z and attitude (§4.1) + an outer    ``HexacopterFeedbackLinearization``
+               position loop (an addition to the report, for x and y)
+TiltQuad       dynamic feedback linearisation (§4.3)                         ``TiltQuadDFL``
+=============  ============================================================  ===============================
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+
+from baselines.base import BaselinePolicy
+
+
+def baseline_class(vehicle: str) -> type[BaselinePolicy]:
+    """The baseline policy class of a vehicle (``"Helicopter"``, ``"Hexacopter"`` or ``"TiltQuad"``)."""
+    if vehicle == "Helicopter":
+        from baselines.helicopter import HelicopterStateFeedback
+
+        return HelicopterStateFeedback
+    if vehicle == "Hexacopter":
+        from baselines.hexacopter import HexacopterFeedbackLinearization
+
+        return HexacopterFeedbackLinearization
+    if vehicle == "TiltQuad":
+        from baselines.tiltquad import TiltQuadDFL
+
+        return TiltQuadDFL
+    raise ValueError(f"vehicle must be 'Helicopter', 'Hexacopter' or 'TiltQuad', got {vehicle!r}")
+
+
+def make_baseline(env: gym.Env, **kwargs: Any) -> BaselinePolicy:
+    """The report's controller for ``env``'s vehicle, reading the env's parameters and observation layout."""
+    return baseline_class(env.unwrapped.vehicle_spec.name).from_env(env, **kwargs)

@@ -252,12 +252,23 @@ def report_initial_state_zup() -> dict[str, np.ndarray]:
 
 
 def simulate_linear(
-    params: heli.Params, gains: HelicopterGains, t_final: float, dt: float = 1e-3
+    params: heli.Params,
+    gains: HelicopterGains,
+    t_final: float,
+    dt: float = 1e-3,
+    channels: tuple[str, ...] = CHANNELS,
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Closed loop ``ẋ = (A − BK) x`` of each channel from the report IC, exact discretisation.
 
     ``x_{k+1} = expm((A − BK) dt) x_k`` is exact for the continuous feedback of the report's Simulink model
     and is not limited by the stiff yaw pole (−300 s⁻¹ with the report's K4).
+
+    Args:
+        params: Helicopter parameters (of the linear model).
+        gains: Channel gains, z-up.
+        t_final: End time (s).
+        dt: Sample step (s).
+        channels: Channels to run.
 
     Returns:
         ``(t, {channel: states (K + 1, n)})`` in the z-up frame.
@@ -273,7 +284,9 @@ def simulate_linear(
     n = int(round(t_final / dt))
     t = np.arange(n + 1) * dt
     out = {}
-    for ch, A_cl in closed_loop_matrices(params, gains).items():
+    closed = closed_loop_matrices(params, gains)
+    for ch in channels:
+        A_cl = closed[ch]
         Phi = scipy.linalg.expm(A_cl * dt)
         xs = np.empty((n + 1, A_cl.shape[0]))
         xs[0] = x0[ch]
@@ -333,7 +346,7 @@ def reproduce_report(out_dir: str | Path) -> dict[str, float]:
     rp = heli.PRESETS["report"]
     gains = report_gains()
     t, lin = simulate_linear(rp, gains, 10.0)
-    t_z, lin_long = simulate_linear(rp, gains, 120.0)
+    t_z, lin_long = simulate_linear(rp, gains, 120.0, channels=("altitude",))
     z_long = lin_long["altitude"][:, 0]
     pos = np.stack([lin["longitudinal"][:, 0], lin["lateral"][:, 0], lin["altitude"][:, 0]], axis=-1)
     eul = np.stack([lin["lateral"][:, 2], lin["longitudinal"][:, 2], lin["yaw"][:, 0]], axis=-1)

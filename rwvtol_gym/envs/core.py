@@ -27,15 +27,17 @@ class RewardWeights:
     """Weights of the reward (see the env docstrings for the formula).
 
     The tracking term is ``exp(−cost)`` with
-    ``cost = position·‖e_p‖² + attitude·θ² + velocity·‖e_v‖² + rates·‖ω − ω_d‖²`` (θ the geodesic attitude
-    error), bounded in (0, 1] so that staying alive is always worth more than crashing; the effort and
-    smoothness terms are small penalties on the action; a termination costs ``termination``.
+    ``cost = position·‖e_p‖ + attitude·θ + velocity·‖e_v‖ + rates·‖ω − ω_d‖`` (θ the geodesic attitude
+    error), bounded in (0, 1] so that staying alive is always worth more than crashing. The cost is linear in
+    the error norms, not quadratic: a quadratic cost is flat near the target (exp(−0.1²) = 0.99), which left
+    agents hovering a decimetre off. The effort and smoothness terms are small penalties on the action; a
+    termination costs ``termination``.
     """
 
-    position: float = 1.0  # 1/m²
-    attitude: float = 0.5  # 1/rad²
-    velocity: float = 0.1  # s²/m²
-    rates: float = 0.02  # s²/rad²
+    position: float = 1.0  # 1/m
+    attitude: float = 0.5  # 1/rad
+    velocity: float = 0.1  # s/m
+    rates: float = 0.05  # s/rad
     effort: float = 0.02  # per mean squared action deviation from trim
     smoothness: float = 0.02  # per mean squared action change
     termination: float = 50.0  # one-off penalty on a termination
@@ -454,10 +456,10 @@ class RotorcraftSim:
         terminated = reason >= 0
         e = {k: np.where(finite, v, 0.0) for k, v in err.items()}
         cost = (
-            w.position * e["position_error"] ** 2
-            + w.attitude * e["attitude_error"] ** 2
-            + w.velocity * e["velocity_error"] ** 2
-            + w.rates * e["rate_error"] ** 2
+            w.position * e["position_error"]
+            + w.attitude * e["attitude_error"]
+            + w.velocity * e["velocity_error"]
+            + w.rates * e["rate_error"]
         )
         terms = {
             "reward_tracking": np.where(terminated, 0.0, np.exp(-cost)),

@@ -97,8 +97,8 @@ class TiltQuadEnv(RotorcraftEnv):
 
     ## Rewards
     ``r = exp(−c) − w_u·mean((a − a_trim)²) − w_Δ·mean((a − a_prev)²) − w_term·[terminated]`` with
-    ``c = w_p‖e_p‖² + w_R θ² + w_v‖e_v‖² + w_ω‖ω − ω_d‖²``, θ the geodesic angle between R and R_d; weights
-    from ``reward_weights`` (defaults: w_p 1, w_R 0.5, w_v 0.1, w_ω 0.02, w_u 0.02, w_Δ 0.02, w_term 50).
+    ``c = w_p‖e_p‖ + w_R θ + w_v‖e_v‖ + w_ω‖ω − ω_d‖``, θ the geodesic angle between R and R_d; weights
+    from ``reward_weights`` (defaults: w_p 1, w_R 0.5, w_v 0.1, w_ω 0.05, w_u 0.02, w_Δ 0.02, w_term 50).
     The tracking term is 0 on the terminating step. ``info`` contains the individual reward terms
     (``reward_tracking``, ``reward_effort``, ``reward_smoothness``, ``reward_termination``, which sum to the
     reward) and the errors (``position_error``, ``attitude_error``, ``velocity_error``, ``rate_error``).

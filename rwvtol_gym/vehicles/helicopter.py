@@ -23,7 +23,7 @@ Inputs (``INPUT_SIZE = 4``): ``(T, a, b, T_t)`` = main-rotor thrust (N, along +z
 longitudinal and lateral flapping of the tip-path plane (rad, small), tail-rotor thrust (N; positive pushes
 the tail to the left, the report's ``f_t = (0, -T_t, 0)`` in FRD).
 
-Equations (report §3.2 with Ṙ corrected, PHYSICS.md §0.1)::
+Equations (report §3.2 with Ṙ corrected, PHYSICS.md §0 finding 1)::
 
     ẋ = R v;   m v̇ = −m ω×v + F_B;   Ṙ = R S(ω);   J ω̇ = −ω×Jω + τ_B.
 
@@ -41,12 +41,12 @@ Body wrench, computed from the inputs and the per-rotor geometry (not from the r
 
 Reaction-torque model. The shaft torque equals the rotor power over its speed, ``Q_M = P/Ω``, with hover
 momentum theory for the induced power and the blade-element profile power (Leishman, *Principles of
-Helicopter Aerodynamics*, 2nd ed., §2.4 and §3.3; the same ``C_Q = C_T^{3/2}/√2 + σ C_D0/8`` appears in
+Helicopter Aerodynamics*, 2nd ed., chs. 2–3; the same ``C_Q = C_T^{3/2}/√2 + σ C_D0/8`` appears in
 Gavrilets' X-Cell model at μ = 0)::
 
     Q_M(T) = ( T^{3/2} / √(2 ρ A)  +  ρ A (Ω R)^3 σ C_D0 / 8 ) / Ω,   A = π R².
 
-For the X-Cell 60 at hover this is ≈ 6.25 N·m, cancelled by ≈ 6.87 N of tail thrust.
+For the X-Cell 60 at hover this is ≈ 6.24 N·m, cancelled by ≈ 6.85 N of tail thrust.
 
 Momentum drag. ``Q = ρ A v_i`` with the hover induced velocity ``v_i = √(T/(2ρA))`` gives
 ``Q = √(ρ A T / 2)`` [derived]; ``momentum_drag=None`` evaluates it at ``T = m g`` (9.56 kg/s for the
@@ -68,15 +68,17 @@ Presets and sources:
   the main rotor turns clockwise seen from above (``rotor_spin = −1``) as in that model (its reaction torque
   is ``−Q_e`` about NED z), so the hover tail thrust is positive. Momentum drag at the hub
   (``drag_height = 0.235``). The chord/C_D0/spin are [unverified] against the printed handbook.
-- Both: flapping limited to ±0.2 rad (≈ 11.5°, about the X-Cell's cyclic flapping range and well inside the
-  small-angle model ``a, b ≪ 1``); tail thrust limited to about a quarter of the weight.
+- Both: flapping limited to ±0.2 rad (≈ 11.5°: still inside the small-angle model ``a, b ≪ 1``, and above the
+  0.112 rad peak of the X-Cell closed loop from the report's initial condition); tail thrust limited to about a
+  quarter of the weight (≈ 3× the X-Cell's hover anti-torque thrust).
 
 Hover trim (exact): with ``v = ω = 0`` the moments vanish for
 ``a = −x_m/z_m``, ``T_t = s·Q_M(T)/(x_t − x_m z_t/z_m)``, ``bT = (z_t T_t − y_m T)/z_m`` (FLU positions), and
 the rotor force ``(−aT, −bT + T_t, T)`` must equal ``m g Rᵀe3``; its norm fixes ``T`` (one scalar root) and
 its direction the trim roll and pitch. With the tail rotor above the CoM but below the hub (X-Cell) the
 tail's side force is not cancelled by the lateral flapping that balances its roll moment, so the X-Cell
-hovers rolled by ≈ 3°; the ``report`` preset hovers level with ``T = m g`` and zero flapping and tail thrust.
+hovers rolled by ≈ 0.056 rad (3.2°); the ``report`` preset hovers level with ``T = m g`` and zero flapping
+and tail thrust.
 
 Linearised model (report §4.2 corrected, PHYSICS.md §1) in the z-up frame, see :func:`linear_model`.
 """
@@ -86,6 +88,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
@@ -360,6 +363,7 @@ def make_state(
     rotation: np.ndarray,
     body_rates: np.ndarray,
     params: Params | None = None,
+    **extras: Any,
 ) -> np.ndarray:
     """Pack a state from world position, WORLD velocity, R and body rates (batch-first, broadcast).
 
@@ -369,10 +373,16 @@ def make_state(
         rotation: Body-to-world R, ``(..., 3, 3)``.
         body_rates: ω (rad/s), ``(..., 3)``.
         params: Unused (kept for the common vehicle interface).
+        **extras: None accepted: the helicopter state has no extra blocks.
 
     Returns:
         States, ``(..., 18)``.
+
+    Raises:
+        ValueError: For any extra block.
     """
+    if extras:
+        raise ValueError(f"the helicopter state has no extra blocks, got {sorted(extras)}")
     p = np.asarray(position, dtype=float)
     vw = np.asarray(velocity, dtype=float)
     R = np.asarray(rotation, dtype=float)

@@ -1,0 +1,76 @@
+"""train.py end to end with tiny budgets, resume, agent loading and bad input."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from rwvtol_gym.training import load_agent, load_hyperparams
+
+ROOT = Path(__file__).resolve().parent.parent
+ENV = "rwvtol/TiltQuad-Hover-v0"
+
+
+def tiny_hyperparams(tmp_path, algo):
+    hp = {"n_envs": 4, "eval_freq": 256, "checkpoint_freq": 256, "policy_kwargs": {"net_arch": [16, 16]}}
+    if algo == "ppo":
+        hp |= {"n_steps": 64, "batch_size": 64, "n_epochs": 1}
+    else:
+        hp |= {"learning_starts": 64, "batch_size": 32, "buffer_size": 2000, "gradient_steps": 1}
+    path = tmp_path / f"{algo}.yml"
+    path.write_text(yaml.safe_dump({"default": hp}))
+    return path
+
+
+def run_train(*args):
+    cmd = [sys.executable, str(ROOT / "train.py"), "--no-progress-bar", "--eval-episodes", "2", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_train_writes_a_loadable_agent_and_resumes(tmp_path, algo):
+    out = tmp_path / "run"
+    hp = tiny_hyperparams(tmp_path, algo)
+    r = run_train("--algo", algo, "--env", ENV, "--timesteps", "512", "--hyperparams", str(hp), "--out", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    for name in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt", "evaluation.json", "progress.csv"):
+        assert (out / name).is_file(), name
+    agent = load_agent(out)
+    obs = np.zeros((3, 49), np.float32)
+    action, _ = agent.predict(obs)
+    assert action.shape == (3, 8) and np.all(np.abs(action) <= 1)
+    assert sorted((out / "checkpoints").glob("model_*_steps.zip"))
+    # resume: the step counter continues from the checkpoint to the new total
+    r = run_train(
+        "--algo", algo, "--env", ENV, "--timesteps", "1024", "--hyperparams", str(hp), "--out", str(out), "--resume"
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    resumed = load_agent(out)
+    assert resumed.model.num_timesteps >= 1024
+    assert len((out / "command.txt").read_text().splitlines()) == 2
+
+
+def test_bad_input_is_named(tmp_path):
+    hp = tiny_hyperparams(tmp_path, "ppo")
+    r = run_train("--algo", "ppo", "--env", "rwvtol/Nope-v0", "--hyperparams", str(hp), "--out", str(tmp_path / "x"))
+    assert r.returncode != 0 and "unknown env id" in r.stderr
+    r = run_train("--algo", "a2c", "--env", ENV)
+    assert r.returncode != 0 and "invalid choice" in r.stderr
+    bad = tmp_path / "bad.yml"
+    bad.write_text(yaml.safe_dump({"default": {"n_stepz": 5}}))
+    with pytest.raises(ValueError, match="n_stepz"):
+        load_hyperparams(bad, ENV, "ppo")
+    with pytest.raises(FileNotFoundError, match="missing.yml"):
+        load_hyperparams(tmp_path / "missing.yml", ENV, "ppo")
+
+
+def test_missing_or_corrupt_agent_files_are_named(tmp_path):
+    with pytest.raises(FileNotFoundError, match="model.zip"):
+        load_agent(tmp_path)
+    (tmp_path / "model.zip").write_bytes(b"not a zip")
+    (tmp_path / "config.yml").write_text(yaml.safe_dump({"algo": "ppo", "normalize": False}))
+    with pytest.raises(ValueError, match="model.zip"):
+        load_agent(tmp_path)
