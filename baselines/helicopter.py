@@ -193,10 +193,25 @@ def control_law(state: np.ndarray, reference: Reference, params: heli.Params, ga
     vx, vy = c * e_v[..., 0] + sn * e_v[..., 1], -sn * e_v[..., 0] + c * e_v[..., 1]
     w = heli.body_rates(s)
 
+    # Trajectory feedforward (zero for a setpoint): the state (p_d, v_d, tilt_ff, 0) and input Γ_ff that make
+    # the reference a solution of the linear model. The rate equations give Γ_ff (the momentum drag acting
+    # at drag_height pitches the vehicle), the velocity equations the tilt that carries the acceleration
+    # and the drag. Without it the regulator lags a moving reference by metres (drag Q/m ≈ 1.2 /s).
+    m, g, Q, h, d = params.mass, params.g, params.Q, params.main_rotor_z, params.drag_height
+    v_d = np.asarray(reference.velocity, dtype=float)
+    a_d = np.asarray(reference.acceleration, dtype=float)
+    vdx, vdy = c * v_d[..., 0] + sn * v_d[..., 1], -sn * v_d[..., 0] + c * v_d[..., 1]
+    adx, ady = c * a_d[..., 0] + sn * a_d[..., 1], -sn * a_d[..., 0] + c * a_d[..., 1]
+    gamma2_ff = d * Q * vdx
+    gamma1_ff = -d * Q * vdy
+    theta_ff = (adx + (Q / m) * vdx - gamma2_ff / (m * h)) / g
+    phi_ff = -(ady + (Q / m) * vdy + gamma1_ff / (m * h)) / g
+    T_ff = m * a_d[..., 2] + Q * v_d[..., 2]
+
     K1, K2, K3, K4 = gains.longitudinal, gains.lateral, gains.altitude, gains.yaw
-    gamma2 = gamma0[1] - (K1[0] * ex + K1[1] * vx + K1[2] * (theta - theta0) + K1[3] * w[..., 1])
-    gamma1 = gamma0[0] - (K2[0] * ey + K2[1] * vy + K2[2] * (phi - phi0) + K2[3] * w[..., 0])
-    T = T0 - (K3[0] * e_p[..., 2] + K3[1] * e_v[..., 2])
+    gamma2 = gamma0[1] + gamma2_ff - (K1[0] * ex + K1[1] * vx + K1[2] * (theta - theta0 - theta_ff) + K1[3] * w[..., 1])
+    gamma1 = gamma0[0] + gamma1_ff - (K2[0] * ey + K2[1] * vy + K2[2] * (phi - phi0 - phi_ff) + K2[3] * w[..., 0])
+    T = T0 + T_ff - (K3[0] * e_p[..., 2] + K3[1] * e_v[..., 2])
     T = np.maximum(T, THRUST_FLOOR * params.weight)
     # Reaction feedforward: Γ3 must also cancel the change of the reaction torque with T.
     dQ = heli.reaction_yaw_torque(T, params) - heli.reaction_yaw_torque(T0, params)

@@ -25,7 +25,7 @@ per second): both column groups become O(g/4) and the peak tilt drops to about 0
 
 Gains: K_p = (7.5, 25.75, 15) (poles −0.718, −3.39 ± 3.06j). The report prints K_ω = (3, 3, 10), which fails
 Routh's condition K1·K2 > K3 for s³ + 3s² + 3s + 10 (poles 0.040 ± 1.80j, unstable); its author's code
-effectively used (10, 10, 10) (poles −8.99, −0.51 ± 0.94j), the default here
+effectively used (10, 10, 10) (poles −9.01, −0.49 ± 0.93j), the default here
 (:func:`report_gains_as_printed` keeps the printed ones for a test of that instability). Because the
 linearisation is exact, these gains set the closed-loop error dynamics of ANY airframe: they are not
 re-designed per preset. :func:`gains_from_poles` designs other gains from chosen poles in code.
@@ -36,13 +36,27 @@ per-row ``saturated`` flag. A rank-deficient A (e.g. ``w = 0``, where the D_F/D_
 rank A = 4) raises ``ValueError`` by default instead of returning a silent NaN or a meaningless command;
 ``singular="lstsq"`` returns the truncated least-squares solution with a ``rank_deficient`` flag instead.
 
-Time discretisation (the env and :func:`simulate_zoh`): at each control instant t_k the law is evaluated at
-the measured state and the controller's ``w_k``; the plant gets ``(w_k, w_α,k)`` held over the period (zero-
-order hold) and then ``w_{k+1} = w_k + dt·ẇ_k`` (forward Euler on the controller's integrator). This adds an
-O(dt) tracking error; PHYSICS.md §3 measured over t ∈ [20, 30] s on the realistic preset 1 ms →
-3.7e−5 m / 3.0e−4 rad, 10 ms → 3.8e−4 m / 2.9e−3 rad, 20 ms → 7.4e−4 / 5.2e−3, 50 ms → 1.7e−3 / 1.0e−2.
-:func:`simulate_continuous` instead integrates ``(x, w)`` together with RK4 (the law evaluated at every RK4
-stage), the report's Simulink set-up, where the errors decay to 2.5e−11 m / 2e−8 rad by 30 s at 1 ms.
+Time discretisation (the env, :class:`TiltQuadDFL` and :func:`simulate_zoh`): at each control instant t_k
+the law is evaluated at the measured state and the controller's ``w_k``; the plant gets
+``(w_k + ½dt·ẇ_k, w_α,k)`` held over the period (zero-order hold of the MEAN of the integrator's ramp, see
+:func:`hold_w`) and then ``w_{k+1} = w_k + dt·ẇ_k`` (forward Euler on the controller's integrator). The hold
+adds an O(dt) tracking error. Measured over t ∈ [20, 30] s of the report task, realistic preset
+(max ‖p_d − p‖ / max ‖e_R‖; plant RK4 with one step per period, 1 ms steps in the last column):
+
+    ============  =====================  =====================  ======================
+    control dt    column-scaled, mean    unscaled A⁺, mean      column-scaled, hold w_k
+    ============  =====================  =====================  ======================
+    1 ms          2.4e−5 m / 1.7e−5 rad  3.8e−5 / 3.1e−4       –
+    10 ms         2.4e−4 / 1.8e−4        3.8e−4 / 2.8e−3       1.5e−3 / 2.8e−2
+    20 ms         4.7e−4 / 4.4e−4        7.3e−4 / 4.8e−3       3.1e−3 / 7.4e−2
+    50 ms         1.2e−3 / 1.8e−3        1.8e−3 / 9.9e−3       diverges
+    ============  =====================  =====================  ======================
+
+PHYSICS.md §3 quotes 1 ms → 3.7e−5 m / 3.0e−4 rad, 10 ms → 3.8e−4 / 2.9e−3, 20 ms → 7.4e−4 / 5.2e−3,
+50 ms → 1.7e−3 / 1.0e−2: the middle column, i.e. those figures were taken with the unscaled pseudo-inverse
+and a mean (or first-order) hold of w. :func:`simulate_continuous` instead integrates ``(x, w)`` together
+with RK4 (the law evaluated at every RK4 stage), the report's Simulink set-up, where the errors decay to
+2.5e−11 m / 2e−8 rad by 30 s at 1 ms (PHYSICS.md; measured 2.64e−11 m / 2.59e−8 rad on both presets).
 """
 
 from __future__ import annotations
@@ -373,9 +387,10 @@ class TiltQuadDFL(BaselinePolicy):
 
     Controller state ``self._ctrl_state``: the integrated ``w`` (rad²/s², signed), shape ``(N, 4)``; reset to
     the hover ``w_h·(+1, −1, +1, −1)`` at each episode start (never 0: A has rank 4 there).
-    :meth:`control` returns the env's physical command: rotor speed magnitudes ``ω̄_i = √(σ_i w_i)`` (rad/s)
-    and tilt rates (rad/s), then advances ``w ← w + control_dt·ẇ`` (zero-order hold; error figures in the
-    module docstring: 10 ms gives about 3.8e−4 m / 2.9e−3 rad on the realistic preset).
+    :meth:`control` returns the env's physical command: rotor speed magnitudes ``ω̄_i = √(σ_i w̃_i)`` (rad/s)
+    of the held ``w̃ = w + ½·control_dt·ẇ`` and tilt rates (rad/s), then advances ``w ← w + control_dt·ẇ``
+    (error figures of this zero-order hold in the module docstring: 10 ms gives 2.4e−4 m / 1.8e−4 rad on the
+    realistic preset, against 3.8e−4 m / 2.9e−3 rad in PHYSICS.md for the unscaled law).
     ``self.saturation_count`` counts, per batch row, the control steps on which a limit clipped the command.
 
     Args:
@@ -596,12 +611,13 @@ def _window_max(run: ClosedLoopRun, t0: float, t1: float) -> tuple[float, float]
 def _summary(run: ClosedLoopRun, params: Params) -> dict[str, float]:
     alpha = tiltquad.tilt_angles(run.states)
     speeds = np.sqrt(np.abs(run.w))
-    e_p_win, e_R_win = _window_max(run, 20.0, 30.0)
+    # The last 10 s: t ∈ [20, 30] s on the report's 30 s run, as PHYSICS.md quotes its ZOH errors.
+    e_p_win, e_R_win = _window_max(run, max(0.0, run.t[-1] - 10.0), run.t[-1])
     return {
         "position_error_final": float(run.position_error[-1]),
         "attitude_error_final": float(run.attitude_error[-1]),
-        "position_error_max_20_30": e_p_win,
-        "attitude_error_max_20_30": e_R_win,
+        "position_error_max_last_10s": e_p_win,
+        "attitude_error_max_last_10s": e_R_win,
         "max_abs_tilt": float(np.max(np.abs(alpha))),
         "max_abs_tilt_rate": float(np.max(np.abs(run.tilt_rates))),
         "rotor_speed_min": float(np.min(speeds)),
@@ -611,22 +627,31 @@ def _summary(run: ClosedLoopRun, params: Params) -> dict[str, float]:
     }
 
 
-def reproduce_report(out_dir: str | Path, dt: float = 1e-3, t_final: float = 30.0) -> dict[str, Any]:
+def reproduce_report(
+    out_dir: str | Path,
+    dt: float = 1e-3,
+    t_final: float = 30.0,
+    presets: tuple[str, ...] = ("report", "realistic"),
+    extra_runs: bool = True,
+) -> dict[str, Any]:
     """Reproduce report §4.3 (figures 4.10-4.18) on the report and realistic presets.
 
     Task: p0 = (1, 0, 0), v0 = (0, 0, 1), R0 = I, ω0 = 0; x_d = cos t, y_d = 0, z_d = sin t;
     R_d = Rx(+0.1) (the report prints Rx(−0.1)); stable gains K_ω = (10, 10, 10). Each preset is run with the
-    continuous closed loop (:func:`simulate_continuous`, RK4 at ``dt``), and the realistic preset also with
-    the env's zero-order hold at 10 ms (:func:`simulate_zoh`).
+    continuous closed loop (:func:`simulate_continuous`, RK4 at ``dt``; the report's Simulink set-up).
 
     Args:
         out_dir: Folder for the PNG figures (created).
         dt: RK4 step of the continuous runs (s); the report's Simulink step was 1e−4 s.
         t_final: Duration (s).
+        presets: Which parameter presets to run and plot.
+        extra_runs: Also run, on the realistic preset, the env's zero-order hold at 10 ms
+            (:func:`simulate_zoh`, 1 ms plant steps) and the report's printed gains K_ω = (3, 3, 10)
+            (continuous, RK4 10 ms), whose attitude error grows.
 
     Returns:
-        Key numbers per run: final and [20, 30] s window errors, peak tilt and tilt rate, rotor-speed range,
-        saturated steps, and the figure paths.
+        Key numbers per run (final and last-10-s maximum errors, peak tilt and tilt rate, rotor-speed range,
+        saturated steps) and, for the plotted runs, the figure paths.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -634,17 +659,21 @@ def reproduce_report(out_dir: str | Path, dt: float = 1e-3, t_final: float = 30.
     results: dict[str, Any] = {}
     note = (
         "Departures from the report: R_d = Rx(+0.1) (report prints Rx(-0.1)); K_w = (10,10,10) (printed (3,3,10)"
-        " is unstable); z_d = sin t (report line mislabels it x_d); Rdot = R S(w)."
+        " is unstable); z_d = sin t (report line mislabels it x_d); Rdot = R S(w); w integrator starts at hover."
     )
-    for preset in ("report", "realistic"):
+    for preset in presets:
         params = tiltquad.get_params(preset)
         run = simulate_continuous(params, report_initial_state(params), report_reference, gains, t_final, dt)
         summary = _summary(run, params)
         summary["figures"] = _report_figures(run, out, preset, note + f" Preset {preset!r}, RK4 {dt * 1e3:g} ms.")
         results[preset] = summary
-    params = tiltquad.get_params("realistic")
-    zoh = simulate_zoh(params, report_initial_state(params), report_reference, gains, t_final, 1e-2, 10)
-    results["realistic_zoh_10ms"] = _summary(zoh, params)
+    if extra_runs:
+        params = tiltquad.get_params("realistic")
+        x0 = report_initial_state(params)
+        zoh = simulate_zoh(params, x0, report_reference, gains, t_final, 1e-2, 10)
+        results["realistic_zoh_10ms"] = _summary(zoh, params)
+        printed = simulate_continuous(params, x0, report_reference, report_gains_as_printed(), t_final, 1e-2)
+        results["realistic_printed_gains"] = _summary(printed, params)
     return results
 
 
@@ -711,7 +740,9 @@ def _report_figures(run: ClosedLoopRun, out: Path, preset: str, caption: str) ->
         )
     )
     # The report's step was 1e−4 s: its "first 20000 steps" are t < 2 s, "from step 50000" is t >= 5 s.
-    for fig, mask, label in (("4_17", t <= 2.0, "t in [0, 2] s"), ("4_18", t >= 5.0, "t in [5, 30] s")):
+    t_late = 5.0 if t[-1] > 10.0 else 0.5 * t[-1]  # shorter runs: their second half
+    windows = (("4_17", t <= 2.0, "t in [0, 2] s"), ("4_18", t >= t_late, f"t in [{t_late:g}, {t[-1]:g}] s"))
+    for fig, mask, label in windows:
         idx = np.flatnonzero(mask)
         frames = idx[np.linspace(0, len(idx) - 1, 10).astype(int)] - idx[0]
         paths.append(

@@ -95,6 +95,15 @@ def plot_trajectory_3d(
         for j, color in enumerate("rgb"):
             tip = positions[k] + L * rotations[k][:, j]
             ax.plot(*np.stack([positions[k], tip]).T, color=color, lw=1.0)
+    # Equal scales on the three axes, so the body-axis triads are not stretched.
+    lo, hi = positions.min(axis=0), positions.max(axis=0)
+    if reference is not None:
+        lo, hi = np.minimum(lo, reference.min(axis=0)), np.maximum(hi, reference.max(axis=0))
+    centre, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo) + 2.0 * L) or 1.0
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+    ax.set_box_aspect((1.0, 1.0, 1.0))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")

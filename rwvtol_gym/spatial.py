@@ -251,11 +251,11 @@ def geodesic_angle(R1: ArrayLike, R2: ArrayLike) -> np.ndarray:
     Returns:
         Angles, shape ``(...)``.
     """
-    R1 = np.asarray(R1, dtype=float)
-    R2 = np.asarray(R2, dtype=float)
-    # trace(R1ᵀ R2) without forming the product.
-    tr = np.sum(R1 * R2, axis=(-2, -1))
-    return np.arccos(np.clip(0.5 * (tr - 1.0), -1.0, 1.0))
+    M = np.swapaxes(np.asarray(R1, dtype=float), -1, -2) @ np.asarray(R2, dtype=float)
+    # atan2(sin θ, cos θ) rather than arccos(cos θ): arccos cannot resolve angles below ~1e-8 near cos = 1.
+    sin_theta = np.linalg.norm(vee(M), axis=-1)
+    cos_theta = 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1.0)
+    return np.arctan2(sin_theta, cos_theta)
 
 
 def attitude_error(R: ArrayLike, R_d: ArrayLike) -> np.ndarray:

@@ -56,9 +56,7 @@ def test_euler_zyx_round_trip_and_elementary_rotations(rng):
     R = spatial.euler_zyx_to_rot(e)
     np.testing.assert_allclose(spatial.rot_to_euler_zyx(R), e, atol=1e-10)
     np.testing.assert_allclose(spatial.rot_z(np.pi / 2) @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], atol=1e-15)
-    np.testing.assert_allclose(
-        spatial.rot_x(0.1)[1:, 1:], [[np.cos(0.1), -np.sin(0.1)], [np.sin(0.1), np.cos(0.1)]]
-    )
+    np.testing.assert_allclose(spatial.rot_x(0.1)[1:, 1:], [[np.cos(0.1), -np.sin(0.1)], [np.sin(0.1), np.cos(0.1)]])
 
 
 def test_euler_rate_matrix_by_finite_differences(rng):
@@ -87,7 +85,9 @@ def test_geodesic_angle_and_attitude_error():
     R1 = np.eye(3)
     R2 = spatial.rot_x(0.3) @ spatial.rot_y(0.0)
     assert spatial.geodesic_angle(R1, R2) == pytest.approx(0.3, abs=1e-12)
-    assert spatial.geodesic_angle(R2, R2) == pytest.approx(0.0, abs=1e-7)
+    assert spatial.geodesic_angle(R2, R2) == pytest.approx(0.0, abs=1e-15)
     assert spatial.geodesic_angle(np.eye(3), spatial.rot_z(np.pi)) == pytest.approx(np.pi)
+    # small angles are resolved (arccos of the trace would return 0 below ~1e-8)
+    assert spatial.geodesic_angle(R1, spatial.rot_y(1e-10)) == pytest.approx(1e-10, rel=1e-6)
     # e_R = ½vee(RᵀR_d − R_dᵀR) = sin(θ)·axis for a rotation of θ about an axis.
     np.testing.assert_allclose(spatial.attitude_error(R1, R2), [np.sin(0.3), 0.0, 0.0], atol=1e-14)

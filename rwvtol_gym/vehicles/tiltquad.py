@@ -53,7 +53,10 @@ Sources of the parameters:
   PHYSICS.md §4): m 0.65, I = diag(7.5e−5, 7.5e−5, 1.3e−5), L 0.1, k_f 0.3, k_m 0.1 in normalised units
   (k_f = 0.3 is not a physical propeller). The report states no actuator limits; the preset's limits are
   chosen wide so that they never bind on the report's task: ω̄ ∈ [0.1, 10] (hover ω̄ ≈ 2.31, so up to 19×
-  hover thrust), |α| ≤ π/2 (thrust horizontal), |α̇| ≤ 50 rad/s.
+  hover thrust), |α| ≤ π/2 (thrust horizontal), |α̇| ≤ 50 rad/s (the DFL baseline on that task uses
+  ω̄ ∈ [0.91, 3.21], |α| ≤ 0.25 rad, |α̇| ≤ 1.53 rad/s). Its drag-to-thrust-moment ratio k_m/(L·k_f) = 3.3
+  (0.18 for the realistic preset) is unphysical: a static tilted hover exists only up to about 0.13 rad of
+  roll or pitch before propeller 1 (or 4) would have to stop (:func:`tilted_hover_inputs`).
 - ``realistic``: derived from a public NMPC tilting-quadrotor model (PHYSICS.md §4, unverified against Ryll's
   airframe): m 2.62 kg, I ≈ diag(0.0302, 0.0302, 0.0596) kg·m², L 0.2828 m, k_f 1.758e−5 N·s², k_m 8.79e−7
   N·m·s², ω̄ ∈ [0.1, 1]·1047 rad/s, |α| ≤ π/3, |α̇| ≤ 6 rad/s; hover ω̄ ≈ 604.6 rad/s.
