@@ -2,7 +2,8 @@
 """Train a Stable-Baselines3 agent on an rwvtol env (a thin command line over rwvtol_gym.training).
 
 Example:
-    python train.py --algo ppo --env rwvtol/Hexacopter-Hover-v0 --timesteps 500000 --out agents/ppo/rwvtol/Hexacopter-Hover-v0
+    python train.py --algo ppo --env rwvtol/Hexacopter-Hover-v0 --timesteps 500000 \
+        --out agents/ppo/rwvtol/Hexacopter-Hover-v0
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--eval-episodes", type=int, default=20, help="harness episodes after training (0: none)")
     p.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     p.add_argument("--params", default=None, help="airframe preset for the env (default: the env's)")
+    p.add_argument("--threads", type=int, default=1, help="torch threads")
     return p.parse_args(argv)
 
 
@@ -49,6 +51,7 @@ def main(argv: list[str] | None = None) -> int:
         eval_episodes=args.eval_episodes,
         progress_bar=not args.no_progress_bar,
         env_kwargs={} if args.params is None else {"params": args.params},
+        threads=args.threads,
     )
     out = train(cfg)
     print(f"saved {out}")

@@ -5,7 +5,7 @@ Control law (PHYSICS.md §2, "Baseline"), with ``η = (φ, θ, ψ)`` the ZYX Eul
 
     T = m·(z̈_d + Kp_z·(z_d − z) + Kd_z·(ż_d − ż) + g) / R33          R33 = cos φ cos θ
     τ = Kp·(η_d − η) + Kd·(η̇_d − η̇)                                 (ψ error wrapped to (−π, π])
-    ω_i² = [A⁺·(T, τ)]_i clipped to [0, ω_max²],   ω_i = √ω_i²       (A: the geometry-derived mixer)
+    ω_i² = [A⁺·(T, τ)]_i within [0, ω_max²],   ω_i = √ω_i²           (A: the geometry-derived mixer)
 
 Inverting the z dynamics ``z̈ = −g + (T/m)·R33`` makes the height error obey ``ë + Kd_z ė + Kp_z e = 0``
 exactly (up to the zero-order hold of the control), whatever the mass: the report's ``Kp_z = 0.1``,
@@ -16,7 +16,9 @@ the report's ``Kp = Kd = 0.01`` on its inertia 8.8e−3 give per axis ``s² + 1.
 Guards the report does not have (it never reaches them on its own task): ``R33`` is floored at
 ``Gains.r33_min`` so the thrust never divides by ~0 near a 90° tilt (or a negative ``R33`` upside down);
 the thrust is clipped to ``[0, 6 k ω_max²]``; ``θ`` is kept ``0.01 rad`` inside ±π/2 in ``W(η)`` (gimbal
-lock); the rotor speeds saturate one by one (no thrust/torque priority).
+lock); when a rotor would leave ``[0, ω_max]``, :func:`allocate_with_priority` gives up yaw first, then
+roll/pitch, instead of clipping each rotor (the report's clip, ``saturation="clip"``, can sacrifice thrust
+for an unreachable yaw torque). Unsaturated, both are exactly ``A⁺·(T, τ)``.
 
 Gains. :func:`report_gains` are the report's numbers (for the ``report`` preset). :func:`design_gains`
 transplants the report's closed loop to any airframe by pole placement (``scipy.signal.place_poles``): the
@@ -38,6 +40,7 @@ frequency a quarter of the attitude loop's, ζ = 0.9. ``η̇_d`` of the outer lo
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -155,6 +158,7 @@ def design_gains(
     attitude_poles: np.ndarray | None = None,
     z_poles: np.ndarray | None = None,
     position_poles: np.ndarray | None = None,
+    yaw_poles: np.ndarray | None = None,
 ) -> Gains:
     """Gains for ``params`` by pole placement; by default the report's closed loop transplanted.
 
@@ -169,11 +173,14 @@ def design_gains(
         attitude_poles: Two poles (rad/s) for every attitude axis.
         z_poles: Two poles for the height error.
         position_poles: Two poles for the x, y errors of the outer loop.
+        yaw_poles: Two poles for ψ; default the attitude poles.
     """
     att = REPORT_ATTITUDE_POLES if attitude_poles is None else np.asarray(attitude_poles)
     zp = REPORT_Z_POLES if z_poles is None else np.asarray(z_poles)
+    yaw = att if yaw_poles is None else np.asarray(yaw_poles)
     kp_z, kd_z = _place_double_integrator(zp, 1.0)
-    axes = [_place_double_integrator(att, 1.0 / inertia) for inertia in params.inertia_diagonal]
+    axes = [_place_double_integrator(poles, 1.0 / inertia)
+            for poles, inertia in zip((att, att, yaw), params.inertia_diagonal, strict=True)]  # fmt: skip
     kp_xy, kd_xy = _position_gains(att, position_poles)
     return Gains(
         kp_z=kp_z,
@@ -190,17 +197,102 @@ def hover_gains(params: hexacopter.Params, attitude_frequency: float = 8.0, atti
 
     The report's loops are too slow for a 3-D setpoint: with its height poles a 1 m height error is still
     0.37 m after 10 s, and with its attitude poles no PD outer loop decays faster than e^(−0.28 t).
-    Design rule: attitude ω_n = 8 rad/s, ζ = 0.8 (a fifth of the Firefly's motor bandwidth 1/τ_m = 40 rad/s,
-    so the lag costs ≈ 11° of phase); height and position ω_n a quarter of that (2 rad/s), ζ = 0.9.
+    Design rule:
+
+    - roll and pitch: ω_n = 8 rad/s, ζ = 0.8 (a fifth of the Firefly's motor bandwidth 1/τ_m = 40 rad/s, so
+      the lag costs ≈ 11° of phase);
+    - height and x, y: ω_n a quarter of that (2 rad/s), ζ = 0.9 (time-scale separation);
+    - yaw: the drag torque gives little authority (Firefly: ±0.24 N·m at hover, see :func:`yaw_authority`),
+      so ω_n,ψ = min(8, √(τ_z,max/I_zz)) rad/s: a 0.5 rad yaw error then asks for at most half the yaw torque
+      available at hover (Firefly 1.55 rad/s, report 4.47 rad/s), ζ = 0.8.
 
     Args:
         params: The vehicle.
-        attitude_frequency: ω_n of every attitude axis (rad/s).
+        attitude_frequency: ω_n of roll and pitch (rad/s).
         attitude_damping: ζ of every attitude axis.
     """
     att = _pair(attitude_frequency, attitude_damping)
     outer = _pair(POSITION_BANDWIDTH_RATIO * attitude_frequency, POSITION_DAMPING)
-    return design_gains(params, attitude_poles=att, z_poles=outer, position_poles=outer)
+    yaw_frequency = min(attitude_frequency, float(np.sqrt(yaw_authority(params) / params.inertia_zz)))
+    yaw = _pair(yaw_frequency, attitude_damping)
+    return design_gains(params, attitude_poles=att, z_poles=outer, position_poles=outer, yaw_poles=yaw)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Allocation with priorities
+def _feasible_fraction(a: np.ndarray, d: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Largest s ≥ 0 with ``lower ≤ a + s·d ≤ upper`` for every rotor (last axis); ``inf`` if d never binds.
+
+    ``a`` is assumed inside the bounds (otherwise the result is 0).
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        up = np.where(d > 0.0, (upper - a) / d, np.inf)
+        down = np.where(d < 0.0, (lower - a) / d, np.inf)
+    return np.maximum(np.min(np.minimum(up, down), axis=-1), 0.0)
+
+
+def yaw_authority(params: hexacopter.Params) -> float:
+    """Largest |τ_z| (N·m) the rotors can add to a level hover (T = m g, τ_x = τ_y = 0) within [0, ω_max].
+
+    Found along the minimum-norm yaw direction ``A⁺·(0, 0, 0, 1)`` of ω²; for the presets' alternating
+    layout that is ``3·b·min(2ω_h², 2(ω_max² − ω_h²))``.
+    """
+    P = _pinv(params)
+    hover = P @ np.array([params.mass * params.gravity, 0.0, 0.0, 0.0])
+    return float(_feasible_fraction(hover, P[:, 3], np.zeros(6), np.full(6, params.max_rotor_speed**2)))
+
+
+def allocate_with_priority(
+    thrust: np.ndarray,
+    torque: np.ndarray,
+    params: hexacopter.Params,
+    rotor_speed_bounds: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """Rotor speeds for (T, τ) that give up yaw first, then roll/pitch, when the rotors saturate.
+
+    ``ω² = A⁺(T, 0, 0, 0) + s_rp·A⁺(0, τ_x, τ_y, 0) + s_y·A⁺(0, 0, 0, τ_z)`` with the largest ``s_rp``, then
+    ``s_y``, in [0, 1] that keep every ω_i in its bounds (a guard in the spirit of Faessler et al., RA-L 2017,
+    not in the report). Inside the bounds ``s_rp = s_y = 1``: exactly the report's ``A⁺(T, τ)``. The
+    report's plain clip can instead trade thrust and roll/pitch for an unreachable yaw torque (the Firefly's
+    yaw authority is ±0.24 N·m at hover).
+
+    Args:
+        thrust: T (N), shape ``(...)``, in ``[0, 6 k ω_max²]``.
+        torque: (τ_x, τ_y, τ_z) body (N·m), shape ``(..., 3)``.
+        params: The vehicle.
+        rotor_speed_bounds: Per-rotor (low, high) speeds (rad/s), e.g. an env's idle speed; default
+            ``[0, ω_max]``.
+
+    Returns:
+        Rotor speeds (rad/s) within the bounds, shape ``(..., 6)``.
+    """
+    T = np.asarray(thrust, dtype=float)
+    tau = np.asarray(torque, dtype=float)
+    P = _pinv(params)
+    if rotor_speed_bounds is None:
+        lower, upper = np.zeros(6), np.full(6, params.max_rotor_speed**2)
+    else:
+        lower, upper = (np.asarray(b, dtype=float) ** 2 for b in rotor_speed_bounds)
+    base = T[..., None] * P[:, 0]
+    roll_pitch = tau[..., 0:1] * P[:, 1] + tau[..., 1:2] * P[:, 2]
+    yaw = tau[..., 2:3] * P[:, 3]
+    base = np.clip(base, lower, upper)  # thrust first; it alone may already need the clip near the limits
+    w2 = base + roll_pitch + yaw
+    if np.all((w2 >= lower) & (w2 <= upper)):
+        return np.sqrt(w2)  # nothing saturates (the usual case): the same sums as below with s = 1
+    s_rp = np.minimum(_feasible_fraction(base, roll_pitch, lower, upper), 1.0)
+    w2 = base + s_rp[..., None] * roll_pitch
+    s_y = np.minimum(_feasible_fraction(w2, yaw, lower, upper), 1.0)
+    w2 = w2 + s_y[..., None] * yaw
+    return np.sqrt(np.clip(w2, lower, upper))
+
+
+@lru_cache(maxsize=64)
+def _pinv(params: hexacopter.Params) -> np.ndarray:
+    # A⁺ per (frozen, hashable) Params: the law runs at every control step.
+    P = np.linalg.pinv(hexacopter.allocation_matrix(params))
+    P.setflags(write=False)
+    return P
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -231,6 +323,8 @@ def control_law(
     params: hexacopter.Params,
     gains: Gains,
     position_loop: bool = False,
+    saturation: str = "priority",
+    rotor_speed_bounds: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Rotor speeds of the feedback-linearising controller (module docstring), batch-first and pure.
 
@@ -244,10 +338,17 @@ def control_law(
         params: The vehicle.
         gains: The gains.
         position_loop: Add the outer x, y loop (not in the report).
+        saturation: ``"priority"`` (:func:`allocate_with_priority`: yaw, then roll/pitch give way when the
+            rotors saturate) or ``"clip"`` (the report's ``A⁺(T, τ)`` clipped per rotor). The two are
+            identical while no rotor saturates, as on the report's task.
+        rotor_speed_bounds: Per-rotor (low, high) speeds (rad/s) the priority allocation keeps to (an env's
+            command range, which may have an idle speed above 0); default ``[0, ω_max]``.
 
     Returns:
-        Rotor speeds (rad/s) in ``[0, ω_max]``, shape ``(..., 6)``: the command of the env.
+        Rotor speeds (rad/s) within the bounds, shape ``(..., 6)``: the command of the env.
     """
+    if saturation not in ("priority", "clip"):
+        raise ValueError(f"saturation must be 'priority' or 'clip', got {saturation!r}")
     p = np.asarray(position, dtype=float)
     v = np.asarray(velocity, dtype=float)
     R = np.asarray(rotation, dtype=float)
@@ -298,7 +399,9 @@ def control_law(
     e = eta_d - eta
     e[..., 2] = _wrap(e[..., 2])
     torque = np.asarray(gains.kp_attitude) * e + np.asarray(gains.kd_attitude) * (eta_dot_d - eta_dot)
-    return hexacopter.rotor_speeds_from_wrench(thrust, torque, params)
+    if saturation == "clip":
+        return hexacopter.rotor_speeds_from_wrench(thrust, torque, params)
+    return allocate_with_priority(thrust, torque, params, rotor_speed_bounds)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -311,6 +414,9 @@ class HexacopterFeedbackLinearization(BaselinePolicy):
         position_loop: Add the outer x, y position loop (needed for Hover; not in the report).
         gains: Gains; default :func:`hover_gains` with the position loop, else :func:`design_gains` (which
             equals :func:`report_gains` on the ``report`` preset).
+
+    The priority allocation keeps to the env's command range, read from ``env.action_to_command(±1)``
+    when the env has it (the hexacopter envs map the actions to an idle-to-maximum speed range).
     """
 
     def __init__(self, env: Any, position_loop: bool = True, gains: Gains | None = None) -> None:
@@ -319,6 +425,13 @@ class HexacopterFeedbackLinearization(BaselinePolicy):
         if gains is None:
             gains = hover_gains(self.params) if self.position_loop else design_gains(self.params)
         self.gains = gains
+        # The env's command range (it may hold an idle speed above 0): the ends of the action box.
+        if hasattr(self.env, "action_to_command"):
+            ones = np.ones((1, hexacopter.INPUT_SIZE))
+            low, high = (np.asarray(self.env.action_to_command(s * ones), float)[0] for s in (-1.0, 1.0))
+            self.rotor_speed_bounds = (np.maximum(low, 0.0), np.minimum(high, self.params.max_rotor_speed))
+        else:
+            self.rotor_speed_bounds = None
 
     def reset_state(self, batch: int, mask: np.ndarray | None = None) -> None:
         """The law is static: the state is an empty ``(batch, 0)`` array that only records the batch size."""
@@ -335,6 +448,7 @@ class HexacopterFeedbackLinearization(BaselinePolicy):
             self.params,
             self.gains,
             self.position_loop,
+            rotor_speed_bounds=self.rotor_speed_bounds,
         )
 
 
@@ -391,8 +505,8 @@ def reproduce_report(out_dir: str | Path) -> dict[str, Any]:
 
     Runs: the report's closed loop (``report`` preset, report gains, IC z0 = 1, η0 = 0.5 rad each, z_d = cos t,
     η_d = 0, 1 ms control and RK4 step, 20 s); the Firefly without and with its 25 ms motor lag under
-    :func:`design_gains` (same task, 20 s); the Firefly with the report's unscaled 0.01 gains (60 s); and the
-    Firefly (with lag) holding hover from a 1 m offset in x, y, z with the position loop and
+    :func:`design_gains` (same task, 15 s); the Firefly with the report's unscaled 0.01 gains (60 s, 5 ms
+    hold); and the Firefly (with lag) holding hover from a 1 m offset in x, y, z with the position loop and
     :func:`hover_gains` at the env's rates (100 Hz control, 1 kHz RK4, 15 s).
 
     Args:
@@ -424,19 +538,19 @@ def reproduce_report(out_dir: str | Path) -> dict[str, Any]:
             traj.t, {"φ": eta[:, 0], "θ": eta[:, 1], "ψ": eta[:, 2]}, "angle [rad]",
             "Fig. 4.3: Euler angles (ZYX) vs time", out / "hexacopter_fig4_3_euler.png", caption=dep),
         "fig4_4_trajectory": plotting.plot_trajectory_3d(
-            pos, hexacopter.rotation(traj.states), "Fig. 4.4: trajectory (blue) and z reference (red)",
+            pos, hexacopter.rotation(traj.states), "Fig. 4.4: trajectory, z reference (red); x, y drift (uncontrolled)",
             out / "hexacopter_fig4_4_trajectory.png", n_frames=0,
             reference=np.stack([pos[:, 0], pos[:, 1], ref.position[:, 2]], -1)),
         "fig4_5_orientation": plotting.plot_trajectory_3d(
-            pos[:3001], hexacopter.rotation(traj.states[:3001]), "Fig. 4.5: orientation along the first 3 s",
-            out / "hexacopter_fig4_5_orientation.png", n_frames=16, axis_length=0.15),
+            pos[:3001], hexacopter.rotation(traj.states[:3001]), "Fig. 4.5: orientation (body axes), first 3 s",
+            out / "hexacopter_fig4_5_orientation.png", n_frames=10),
     }  # fmt: skip
 
     ff = hexacopter.PRESETS["firefly"]
     ff_nolag = replace(ff, motor_time_constant=0.0)
     results_ff = {}
     for label, prm in (("firefly_no_lag", ff_nolag), ("firefly_lag", ff)):
-        tr = closed_loop(prm, design_gains(prm), report_initial_state(prm), 20.0)
+        tr = closed_loop(prm, design_gains(prm), report_initial_state(prm), 15.0)
         eta_ff = _euler(tr)
         results_ff[label] = {
             "euler_10s": eta_ff[_at(tr, 10.0)].tolist(),
@@ -449,7 +563,8 @@ def reproduce_report(out_dir: str | Path) -> dict[str, Any]:
             out / f"hexacopter_{label}_euler.png",
             caption="Gains placed at the report's normalised poles: Kp = Kd = 1.136·I_ii (not in the report).",
         )  # fmt: skip
-    tr = closed_loop(ff_nolag, report_gains(), report_initial_state(ff_nolag), 60.0)
+    # 5 ms hold: ample for a loop of ~1 rad/s, and a fifth of the cost of 60 000 steps.
+    tr = closed_loop(ff_nolag, report_gains(), report_initial_state(ff_nolag), 60.0, control_dt=5e-3)
     eta_rg = _euler(tr)
     results_ff["firefly_report_gains_psi_60s"] = float(eta_rg[-1, 2])
     figs["firefly_report_gains_euler"] = plotting.plot_timeseries(
@@ -476,7 +591,7 @@ def reproduce_report(out_dir: str | Path) -> dict[str, Any]:
 
 def hover_from_offset(
     params: hexacopter.Params,
-    offset: tuple[float, float, float] = (1.0, 1.0, 1.0),
+    offset: tuple[float, float, float] = (1.0, -1.0, 1.0),
     t_final: float = 15.0,
     path: str | Path | None = None,
 ) -> dict[str, Any]:

@@ -65,6 +65,8 @@ class TrainConfig:
         eval_episodes: Episodes of the final harness evaluation (fixed seeds 0..N−1 offset by 10 000).
         progress_bar: Show SB3's progress bar.
         env_kwargs: Extra env keyword arguments (e.g. ``{"params": "report"}``).
+        threads: Torch threads (1 by default: the small networks gain little from more, and two runs can then
+            share a 2-core machine).
     """
 
     algo: str
@@ -78,6 +80,7 @@ class TrainConfig:
     eval_episodes: int = 20
     progress_bar: bool = True
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    threads: int = 1
 
 
 def load_hyperparams(path: str | Path, env_id: str, algo: str) -> dict[str, Any]:
@@ -165,6 +168,9 @@ def train(cfg: TrainConfig) -> Path:
     if cfg.env_id not in gym.registry:
         raise ValueError(f"unknown env id {cfg.env_id!r}; registered rwvtol ids: {list(rwvtol_gym.ENV_IDS)}")
     Algo = _algo_class(cfg.algo)
+    import torch
+
+    torch.set_num_threads(max(1, cfg.threads))
     hp = dict(cfg.hyperparams)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)

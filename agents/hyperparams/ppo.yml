@@ -12,6 +12,6 @@ default:
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: {net_arch: [64, 64], log_std_init: -1.0, activation_fn: tanh}
+  policy_kwargs: {net_arch: [64, 64], log_std_init: -1.5, activation_fn: tanh}
   eval_freq: 50000
   checkpoint_freq: 100000
