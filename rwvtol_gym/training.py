@@ -45,7 +45,16 @@ ALGO_KWARGS = {
     | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "policy_delay"},
 }
 # Run settings that are not SB3 constructor arguments.
-RUN_KEYS = {"n_timesteps", "n_envs", "normalize", "action_noise", "eval_freq", "checkpoint_freq", "policy"}
+RUN_KEYS = {
+    "n_timesteps",
+    "n_envs",
+    "normalize",
+    "action_noise",
+    "eval_freq",
+    "checkpoint_freq",
+    "policy",
+    "env_kwargs",
+}
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
 
 
@@ -180,6 +189,8 @@ def train(cfg: TrainConfig) -> Path:
     eval_freq = int(hp.pop("eval_freq", 20_000))
     checkpoint_freq = int(hp.pop("checkpoint_freq", 50_000))
     policy = hp.pop("policy", "MlpPolicy")
+    # env keyword arguments from the YAML (e.g. reward weights), overridden by the command line's
+    cfg.env_kwargs = dict(hp.pop("env_kwargs", None) or {}) | cfg.env_kwargs
     hp.pop("n_timesteps", None)
     hp.pop("n_envs", None)
 

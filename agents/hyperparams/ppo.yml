@@ -8,7 +8,7 @@ default:
   batch_size: 1024
   n_epochs: 10
   learning_rate: 0.0003
-  gamma: 0.99
+  gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
