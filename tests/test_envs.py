@@ -212,7 +212,7 @@ def test_decode_observation_recovers_state(env_id):
     np.testing.assert_allclose(d["body_rates"][0], v.body_rates(x), atol=1e-5)
 
 
-@pytest.mark.parametrize("mode", ["sync", "vector_entry_point"])
+@pytest.mark.parametrize("mode", ["sync", "async", "vector_entry_point"])
 @pytest.mark.parametrize("env_id", ENV_IDS[::2])
 def test_make_vec_modes(env_id, mode):
     envs = gym.make_vec(env_id, num_envs=3, vectorization_mode=mode)
