@@ -13,5 +13,16 @@ default:
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs: {net_arch: [64, 64], log_std_init: -1.5, activation_fn: tanh}
-  eval_freq: 50000
-  checkpoint_freq: 100000
+  eval_freq: 200000
+  checkpoint_freq: 250000
+# Per-env budgets: the Hexacopter hovers after 1M steps; the tilted-pose TiltQuad task, the helicopter and the
+# tracking tasks need longer (measured: at 1M steps they hovered 15-30 cm off or left the flight volume).
+rwvtol/TiltQuad-Hover-v0:
+  n_timesteps: 3000000
+rwvtol/Helicopter-Hover-v0:
+  n_timesteps: 3000000
+rwvtol/Hexacopter-Track-v0: &track
+  n_timesteps: 5000000
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -1.5, activation_fn: tanh}
+rwvtol/TiltQuad-Track-v0: *track
+rwvtol/Helicopter-Track-v0: *track

@@ -1,7 +1,7 @@
 # SAC hyperparameters keyed by env id; each id's entries override `default:`.
 default:
-  n_envs: 16
-  n_timesteps: 200000
+  n_envs: 8
+  n_timesteps: 150000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false, clip_obs: 10.0}
   learning_rate: 0.0003
@@ -11,7 +11,7 @@ default:
   tau: 0.005
   gamma: 0.99
   train_freq: 1
-  gradient_steps: 4
+  gradient_steps: 8
   policy_kwargs: {net_arch: [128, 128]}
   eval_freq: 50000
   checkpoint_freq: 50000
