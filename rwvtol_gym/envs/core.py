@@ -1,13 +1,16 @@
 """The batched simulation core shared by the single env and the VectorEnv.
 
 :class:`RotorcraftSim` steps N vehicles of one kind on one task in lock-step: action map, RK4 sub-steps,
-observation, reward and termination, all as batch-first array operations over the vehicle module's pure
-functions. The Gymnasium classes in :mod:`rwvtol_gym.envs.rotorcraft_env` and
-:mod:`rwvtol_gym.envs.vector` are thin shells around it, so a single env is exactly a batch of one.
+observation, reward and termination, over the batch. The RK4 sub-steps are the vehicle module's compiled
+``integrate_rows``; observation, errors, reward and termination are one compiled pass over the rows
+(:func:`_step_rows`), so a step costs a few calls whatever N is. The Gymnasium classes in
+:mod:`rwvtol_gym.envs.rotorcraft_env` and :mod:`rwvtol_gym.envs.vector` are thin shells around it, so a single
+env is exactly a batch of one.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from types import ModuleType
 from typing import Any
@@ -15,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from rwvtol_gym import spatial
-from rwvtol_gym.integrators import rk4_step
-from rwvtol_gym.tasks import Reference, Trajectory
+from rwvtol_gym.integrators import row_kernel, row_loop
+from rwvtol_gym.tasks import Reference, Setpoint, Trajectory
 
 # Termination reasons, in the order they are checked; ``info["termination_reason"]`` holds the name.
 TERMINATION_REASONS = ("non_finite_state", "out_of_bounds", "tilt_limit", "divergent_speed", "divergent_rates")
@@ -253,6 +256,16 @@ class RotorcraftSim:
         self.prev_action = np.repeat(self.trim_action[None], n, axis=0)
         self.setpoint_rotation = np.repeat(np.eye(3)[None], n, axis=0)
         self._diverged = np.zeros(n, dtype=bool)
+        # Constants of the compiled observation/reward pass (see _step_rows).
+        self._obs_high64 = self.obs_high.astype(np.float64)
+        lim, w = self.limits, self.weights
+        self._constants = np.array(
+            [w.position, w.attitude, w.velocity, w.rates, w.effort, w.smoothness, w.termination,
+             lim.position_error, lim.tilt is not None, np.cos(lim.tilt) if lim.tilt is not None else 0.0,
+             lim.speed, lim.body_rates], dtype=np.float64,
+        )  # fmt: skip
+        self._no_extras = np.zeros((n, 0))
+        self._ref_cache: np.ndarray | None = None
 
     @property
     def vehicle(self) -> ModuleType:
@@ -268,8 +281,11 @@ class RotorcraftSim:
     # Action map (public through the envs as action_to_command / command_to_action)
     def action_to_command(self, action: np.ndarray) -> np.ndarray:
         """Affine map of actions in [-1, 1] (clipped) to the physical command, batch-first."""
-        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
-        return self._command_mid + self._command_scale * a
+        a = np.asarray(action, dtype=float)
+        a = np.broadcast_to(a, np.broadcast_shapes(a.shape, (self.action_size,)))
+        _, command, _ = _clip_actions(np.ascontiguousarray(a.reshape(-1, self.action_size)), self._command_mid,
+                                      self._command_scale)  # fmt: skip
+        return command.reshape(a.shape)
 
     def command_to_action(self, command: np.ndarray) -> np.ndarray:
         """Inverse of :meth:`action_to_command` (commands outside the bounds map outside [-1, 1])."""
@@ -326,6 +342,7 @@ class RotorcraftSim:
             self.state[row] = v.make_state(p, vel, R, w, self.params)
         self.steps[rows] = 0
         self.prev_action[rows] = self.trim_action
+        self._ref_cache = None  # new setpoint attitudes
 
     # ----------------------------------------------------------------------------------------------------------
     def step(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
@@ -345,55 +362,61 @@ class RotorcraftSim:
         action = np.asarray(action, dtype=float)
         if action.shape != (self.num_envs, self.action_size):
             raise ValueError(f"action must have shape {(self.num_envs, self.action_size)}, got {action.shape}")
-        if not np.all(np.isfinite(action)):
+        action, command, finite = _clip_actions(action, self._command_mid, self._command_scale)
+        if not finite:
             raise ValueError("action must be finite (got NaN or inf)")
-        action = np.clip(action, -1.0, 1.0)
-        inputs = self.vehicle.command_to_inputs(self.action_to_command(action), self.params)
-        x = self.state
-        f, project = self.vehicle.derivative, self.vehicle.project
-        diverged = np.zeros(self.num_envs, dtype=bool)
-        with np.errstate(all="ignore"):  # a divergent row is caught as non-finite, not as a warning
-            for _ in range(self.substeps):
-                x_next = rk4_step(f, x, inputs, self.params, self.physics_dt)
-                bad = ~np.all(np.isfinite(x_next), axis=-1)
-                if np.any(bad):
-                    # Keep the row's last finite state: the SVD projection cannot take NaN, and the episode's
-                    # final observation must stay finite. The row terminates with "non_finite_state".
-                    x_next[bad] = x[bad]
-                    diverged |= bad
-                x = project(x_next)
-        self.state = x
-        self._diverged = diverged
+        inputs = self.vehicle.command_to_inputs(command, self.params)
+        # Compiled RK4 sub-steps with the attitude projection; a row whose step is not finite keeps its last
+        # finite state (the projection cannot take NaN, and the final observation must stay finite) and
+        # terminates with "non_finite_state".
+        self.state, self._diverged = self.vehicle.integrate_rows(
+            self.state, inputs, self.params, self.physics_dt, self.substeps
+        )
         self.steps += 1
-        ref = self.reference(self.t)
-        reward, terminated, info = self._reward_and_termination(action, ref)
+        obs, out, reason = _step_rows(
+            self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(), self.state,
+            self._diverged, action, self.prev_action, self.trim_action, self._obs_high64, self._constants,
+        )  # fmt: skip
         self.prev_action = action
-        return self.observe(ref), reward, terminated, info
+        info = dict(zip(_INFO_KEYS, out[1:], strict=True))
+        info["termination_reason"] = reason
+        return obs, out[0], reason >= 0, info
 
     def observe(self, ref: Reference | None = None) -> np.ndarray:
         """The observation of every row, float32, clipped into the declared bounds (never NaN)."""
+        return _observe_rows(
+            self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(ref), self._obs_high64
+        )
+
+    def _extras(self) -> np.ndarray:
+        """The vehicle's extra observation blocks of every row, concatenated, ``(N, k)`` (``k`` may be 0)."""
+        if not self.spec.extras:
+            return self._no_extras
+        blocks = [fn(self.state, self.params) for fn, _ in self.spec.extras.values()]
+        return np.ascontiguousarray(blocks[0] if len(blocks) == 1 else np.concatenate(blocks, axis=-1))
+
+    def _reference_rows(self, ref: Reference | None = None) -> np.ndarray:
+        """The reference of every row packed as the observation's tail: ``(N, 33)`` = p, v, a, j, R, ω.
+
+        A :class:`~rwvtol_gym.tasks.Setpoint` does not change with time, so its rows are kept until the next
+        :meth:`reset_rows` (which draws new setpoint attitudes).
+        """
         if ref is None:
+            if self._ref_cache is not None:
+                return self._ref_cache
             ref = self.reference(self.t)
-        v, x = self.vehicle, self.state
-        R = v.rotation(x)
-        blocks = {
-            "position_error": v.position(x) - ref.position,
-            "velocity_error": v.velocity(x) - ref.velocity,
-            "rotation": R.reshape(-1, 9),
-            "attitude_error": spatial.attitude_error(R, ref.rotation),
-            "body_rates": v.body_rates(x),
-            "ref_position": ref.position,
-            "ref_velocity": ref.velocity,
-            "ref_acceleration": ref.acceleration,
-            "ref_jerk": ref.jerk,
-            "ref_rotation": ref.rotation.reshape(-1, 9),
-            "ref_body_rates": ref.body_rates,
-        }
-        for name, (fn, _) in self.spec.extras.items():
-            blocks[name] = fn(x, self.params)
-        obs = np.concatenate([blocks[name] for name in self.observation_layout], axis=-1)
-        obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
-        return np.clip(obs, -self.obs_high, self.obs_high).astype(np.float32)
+            constant = isinstance(self.task.trajectory, Setpoint)
+        else:
+            constant = False
+        n = self.num_envs
+        packed = np.concatenate(
+            [np.broadcast_to(a, (n,) + a.shape[-1:]) for a in
+             (ref.position, ref.velocity, ref.acceleration, ref.jerk, ref.rotation.reshape(-1, 9), ref.body_rates)],
+            axis=-1,
+        )  # fmt: skip
+        if constant:
+            self._ref_cache = packed
+        return packed
 
     def decode_observation(self, obs: np.ndarray) -> dict[str, Any]:
         """Physical quantities from observations ``(N, obs_size)`` (what a classical controller needs).
@@ -424,52 +447,185 @@ class RotorcraftSim:
         return out
 
     # ----------------------------------------------------------------------------------------------------------
-    def errors(self, ref: Reference) -> dict[str, np.ndarray]:
+    def errors(self, ref: Reference | None = None) -> dict[str, np.ndarray]:
         """Tracking errors of every row: position (m), attitude geodesic (rad), velocity (m/s), rates (rad/s)."""
-        v, x = self.vehicle, self.state
-        R = v.rotation(x)
-        return {
-            "position_error": np.linalg.norm(v.position(x) - ref.position, axis=-1),
-            "attitude_error": spatial.geodesic_angle(R, ref.rotation),
-            "velocity_error": np.linalg.norm(v.velocity(x) - ref.velocity, axis=-1),
-            "rate_error": np.linalg.norm(v.body_rates(x) - ref.body_rates, axis=-1),
-        }
+        err = _errors_rows(self.vehicle.kinematics(self.state), self._reference_rows(ref))
+        return dict(zip(_INFO_KEYS[4:], err, strict=True))
 
-    def _reward_and_termination(
-        self, action: np.ndarray, ref: Reference
-    ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        w, lim = self.weights, self.limits
-        with np.errstate(all="ignore"):  # overflowing rows terminate below; no warnings for them
-            err = self.errors(ref)
-            finite = ~self._diverged & np.all(np.isfinite(self.state), axis=-1)
-            tilt_cos = self.vehicle.rotation(self.state)[:, 2, 2]
-            checks = [
-                ~finite,
-                ~(err["position_error"] <= lim.position_error),
-                (tilt_cos < np.cos(lim.tilt)) if lim.tilt is not None else np.zeros(self.num_envs, bool),
-                ~(np.linalg.norm(self.vehicle.velocity(self.state), axis=-1) <= lim.speed),
-                ~(np.linalg.norm(self.vehicle.body_rates(self.state), axis=-1) <= lim.body_rates),
-            ]
-        reason = np.full(self.num_envs, -1)
-        for k in range(len(checks) - 1, -1, -1):  # the first failing check in TERMINATION_REASONS order wins
-            reason[checks[k]] = k
-        terminated = reason >= 0
-        e = {k: np.where(finite, v, 0.0) for k, v in err.items()}
-        cost = (
-            w.position * e["position_error"]
-            + w.attitude * e["attitude_error"]
-            + w.velocity * e["velocity_error"]
-            + w.rates * e["rate_error"]
-        )
-        terms = {
-            "reward_tracking": np.where(terminated, 0.0, np.exp(-cost)),
-            "reward_effort": -w.effort * np.mean((action - self.trim_action) ** 2, axis=-1),
-            "reward_smoothness": -w.smoothness * np.mean((action - self.prev_action) ** 2, axis=-1),
-            "reward_termination": np.where(terminated, -w.termination, 0.0),
-        }
-        reward = terms["reward_tracking"] + terms["reward_effort"] + terms["reward_smoothness"]
-        reward = reward + terms["reward_termination"]
-        info = dict(terms)
-        info.update(e)
-        info["termination_reason"] = reason
-        return reward, terminated, info
+
+# ----------------------------------------------------------------------------------------------------------------
+# The compiled observation, error, reward and termination pass (one loop over rows, no small-array numpy calls).
+# Inputs per row: the vehicle's kinematics (p, ṗ, R row-major, ω; see the vehicle modules' ``kinematics``), the
+# extra observation blocks, and the packed reference (p_d, ṗ_d, p̈_d, p⃛_d, R_d, ω_d).
+
+#: ``info`` keys of the rows of ``_step_rows``' float output after the reward, in order.
+_INFO_KEYS = (
+    "reward_tracking", "reward_effort", "reward_smoothness", "reward_termination",
+    "position_error", "attitude_error", "velocity_error", "rate_error",
+)  # fmt: skip
+(_W_POS, _W_ATT, _W_VEL, _W_RATES, _W_EFFORT, _W_SMOOTH, _W_TERM, _LIM_POS, _HAS_TILT, _COS_TILT, _LIM_SPEED,
+ _LIM_RATES) = range(12)  # fmt: skip
+
+
+@row_loop
+def _clip_actions(action: np.ndarray, mid: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Actions ``(N, k)`` clipped to [-1, 1], their commands ``mid + scale·a``, and whether all were finite."""
+    n_rows, k = action.shape
+    clipped = np.empty((n_rows, k))
+    command = np.empty((n_rows, k))
+    finite = True
+    for i in range(n_rows):
+        for j in range(k):
+            a = action[i, j]
+            if not math.isfinite(a):
+                finite = False
+            if a < -1.0:  # as np.clip: NaN passes through
+                a = -1.0
+            elif a > 1.0:
+                a = 1.0
+            clipped[i, j] = a
+            command[i, j] = mid[j] + scale[j] * a
+    return clipped, command, finite
+
+
+@row_kernel
+def _relative_rotation(kin: np.ndarray, ref: np.ndarray) -> tuple[float, ...]:
+    """``M = Rᵀ R_d`` row-major, from a kinematics row (R at 6:15) and a reference row (R_d at 12:21)."""
+    return (
+        kin[6] * ref[12] + kin[9] * ref[15] + kin[12] * ref[18],
+        kin[6] * ref[13] + kin[9] * ref[16] + kin[12] * ref[19],
+        kin[6] * ref[14] + kin[9] * ref[17] + kin[12] * ref[20],
+        kin[7] * ref[12] + kin[10] * ref[15] + kin[13] * ref[18],
+        kin[7] * ref[13] + kin[10] * ref[16] + kin[13] * ref[19],
+        kin[7] * ref[14] + kin[10] * ref[17] + kin[13] * ref[20],
+        kin[8] * ref[12] + kin[11] * ref[15] + kin[14] * ref[18],
+        kin[8] * ref[13] + kin[11] * ref[16] + kin[14] * ref[19],
+        kin[8] * ref[14] + kin[11] * ref[17] + kin[14] * ref[20],
+    )
+
+
+@row_kernel
+def _attitude_error(kin: np.ndarray, ref: np.ndarray) -> tuple[float, float, float]:
+    """``e_R = ½ vee(RᵀR_d − R_dᵀR) = vee(RᵀR_d)`` (as :func:`rwvtol_gym.spatial.attitude_error`)."""
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = _relative_rotation(kin, ref)
+    return 0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01)
+
+
+@row_kernel
+def _norm3(a: float, b: float, c: float) -> float:
+    return math.sqrt(a * a + b * b + c * c)
+
+
+@row_kernel
+def _tracking_errors(kin: np.ndarray, ref: np.ndarray) -> tuple[float, float, float, float]:
+    """``‖p − p_d‖``, the geodesic angle between R and R_d, ``‖ṗ − ṗ_d‖`` and ``‖ω − ω_d‖``."""
+    e_p = _norm3(kin[0] - ref[0], kin[1] - ref[1], kin[2] - ref[2])
+    e_v = _norm3(kin[3] - ref[3], kin[4] - ref[4], kin[5] - ref[5])
+    e_w = _norm3(kin[15] - ref[21], kin[16] - ref[22], kin[17] - ref[23])
+    # As spatial.geodesic_angle: atan2(‖vee(M)‖, (tr M − 1)/2), precise for small angles too.
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = _relative_rotation(kin, ref)
+    sin_theta = _norm3(0.5 * (m21 - m12), 0.5 * (m02 - m20), 0.5 * (m10 - m01))
+    cos_theta = 0.5 * (m00 + m11 + m22 - 1.0)
+    return e_p, math.atan2(sin_theta, cos_theta), e_v, e_w
+
+
+@row_kernel
+def _put(obs: np.ndarray, k: int, value: float, high: np.ndarray) -> None:
+    # nan_to_num (NaN and ±inf to 0), then clip into the Box, then float32.
+    if not math.isfinite(value):
+        value = 0.0
+    h = high[k]
+    obs[k] = min(max(value, -h), h)
+
+
+@row_kernel
+def _observation_row(kin: np.ndarray, extra: np.ndarray, ref: np.ndarray, high: np.ndarray, obs: np.ndarray) -> None:
+    """One observation row in the layout of ``_base_blocks``: errors, R, e_R, ω, extras, then the reference."""
+    for j in range(6):  # position_error, velocity_error
+        _put(obs, j, kin[j] - ref[j], high)
+    for j in range(9):  # rotation
+        _put(obs, 6 + j, kin[6 + j], high)
+    e0, e1, e2 = _attitude_error(kin, ref)
+    _put(obs, 15, e0, high)
+    _put(obs, 16, e1, high)
+    _put(obs, 17, e2, high)
+    for j in range(3):  # body_rates
+        _put(obs, 18 + j, kin[15 + j], high)
+    k = 21
+    for j in range(extra.shape[0]):
+        _put(obs, k + j, extra[j], high)
+    k += extra.shape[0]
+    for j in range(ref.shape[0]):
+        _put(obs, k + j, ref[j], high)
+
+
+@row_loop
+def _observe_rows(kin: np.ndarray, extras: np.ndarray, ref: np.ndarray, high: np.ndarray) -> np.ndarray:
+    obs = np.empty((kin.shape[0], high.shape[0]), dtype=np.float32)
+    for i in range(kin.shape[0]):
+        _observation_row(kin[i], extras[i], ref[i], high, obs[i])
+    return obs
+
+
+@row_loop
+def _errors_rows(kin: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    out = np.empty((4, kin.shape[0]))
+    for i in range(kin.shape[0]):
+        out[0, i], out[1, i], out[2, i], out[3, i] = _tracking_errors(kin[i], ref[i])
+    return out
+
+
+@row_loop
+def _step_rows(kin, extras, ref, state, diverged, action, prev_action, trim, high, c):
+    """Observation, reward terms, errors and termination reason of every row after a step.
+
+    Returns:
+        ``(obs, out, reason)``: float32 observations; ``out`` (9, N) = reward, then the rows named by
+        ``_INFO_KEYS``; the index of the first failing check in ``TERMINATION_REASONS`` order, or −1.
+    """
+    n_rows = kin.shape[0]
+    obs = np.empty((n_rows, high.shape[0]), dtype=np.float32)
+    out = np.empty((9, n_rows))
+    reason = np.empty(n_rows, dtype=np.int64)
+    n_act = action.shape[1]
+    for i in range(n_rows):
+        k = kin[i]
+        _observation_row(k, extras[i], ref[i], high, obs[i])
+        e_p, e_att, e_v, e_w = _tracking_errors(k, ref[i])
+        finite = not diverged[i]
+        for j in range(state.shape[1]):
+            if not math.isfinite(state[i, j]):
+                finite = False
+        # The checks of TERMINATION_REASONS, in order; NaN comparisons fail the "within" tests.
+        if not finite:
+            r = 0
+        elif not e_p <= c[_LIM_POS]:
+            r = 1
+        elif c[_HAS_TILT] != 0.0 and k[14] < c[_COS_TILT]:  # cos(tilt) = R[2, 2]
+            r = 2
+        elif not _norm3(k[3], k[4], k[5]) <= c[_LIM_SPEED]:
+            r = 3
+        elif not _norm3(k[15], k[16], k[17]) <= c[_LIM_RATES]:
+            r = 4
+        else:
+            r = -1
+        reason[i] = r
+        terminated = r >= 0
+        if not finite:  # a non-finite row's errors are reported (and costed) as 0
+            e_p = e_att = e_v = e_w = 0.0
+        cost = c[_W_POS] * e_p + c[_W_ATT] * e_att + c[_W_VEL] * e_v + c[_W_RATES] * e_w
+        effort = 0.0
+        smooth = 0.0
+        for j in range(n_act):
+            d = action[i, j] - trim[j]
+            effort += d * d
+            d = action[i, j] - prev_action[i, j]
+            smooth += d * d
+        tracking = 0.0 if terminated else math.exp(-cost)
+        r_effort = -c[_W_EFFORT] * (effort / n_act)
+        r_smooth = -c[_W_SMOOTH] * (smooth / n_act)
+        r_term = -c[_W_TERM] if terminated else 0.0
+        out[0, i] = tracking + r_effort + r_smooth + r_term
+        out[1, i], out[2, i], out[3, i], out[4, i] = tracking, r_effort, r_smooth, r_term
+        out[5, i], out[6, i], out[7, i], out[8, i] = e_p, e_att, e_v, e_w
+    return obs, out, reason

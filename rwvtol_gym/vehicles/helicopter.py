@@ -81,6 +81,12 @@ hovers rolled by ≈ 0.056 rad (3.2°); the ``report`` preset hovers level with 
 and tail thrust.
 
 Linearised model (report §4.2 corrected, PHYSICS.md §1) in the z-up frame, see :func:`linear_model`.
+
+Implementation. The equations above are written once, in numba-compiled kernels over one state row
+(``_body_wrench``, ``_derivative_row``); :func:`derivative`, :func:`body_wrench`, :func:`rotor_torque` and
+:func:`integrate_rows` (compiled RK4 with :func:`project`, the envs' hot path) are thin batch-first wrappers over
+compiled loops across rows. An optional external wrench (world force ``f``, body torque) adds ``Rᵀf`` to
+``F_B`` and the torque to ``τ_B``.
 """
 
 from __future__ import annotations
@@ -91,9 +97,23 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
+from numba import njit, prange
 from scipy.optimize import brentq
 
-from rwvtol_gym.spatial import euler_zyx_to_rot, project_to_so3
+from rwvtol_gym.integrators import (
+    RK4_WORK_ROWS,
+    as_rows,
+    evaluate_compiled,
+    integrate_compiled,
+    map_rows,
+    rk4_row,
+    rk4_rows,
+    row_kernel,
+    row_loop,
+)
+from rwvtol_gym.spatial import euler_zyx_to_rot
+from rwvtol_gym.vehicles._compiled import kinematics as _kinematics
+from rwvtol_gym.vehicles._compiled import project_rotation
 
 STATE_SIZE = 18
 INPUT_SIZE = 4
@@ -349,7 +369,12 @@ def body_velocity(state: np.ndarray) -> np.ndarray:
 
 def velocity(state: np.ndarray) -> np.ndarray:
     """World velocity ẋ = R v (m/s), shape ``(..., 3)``."""
-    return np.einsum("...ij,...j->...i", rotation(state), body_velocity(state))
+    return kinematics(state)[..., 3:6]
+
+
+def kinematics(state: np.ndarray) -> np.ndarray:
+    """World position, world velocity ``R v``, R (row-major) and body rates in one array, ``(..., 18)``."""
+    return _kinematics(_kinematics_rows, state)
 
 
 def body_rates(state: np.ndarray) -> np.ndarray:
@@ -397,10 +422,173 @@ def make_state(
 
 
 def project(state: np.ndarray) -> np.ndarray:
-    """Re-orthonormalise R (SVD with the determinant fix, report §3.2.2); other entries unchanged."""
+    """Re-orthonormalise R (nearest rotation: SVD with the determinant fix, report §3.2.2); rest unchanged.
+
+    Computed by the compiled :func:`~rwvtol_gym.vehicles._compiled.project_rotation` (the same matrix as
+    :func:`rwvtol_gym.spatial.project_to_so3`, by Newton–Schulz iteration near SO(3)), row by row.
+    """
     s = np.array(state, dtype=float, copy=True)
-    s[..., 6:15] = project_to_so3(rotation(s)).reshape(s.shape[:-1] + (9,))
-    return s
+    rows = np.ascontiguousarray(s.reshape(-1, STATE_SIZE))
+    _project_rows(rows)
+    return rows.reshape(s.shape)
+
+
+# ----- compiled model -----
+# The equations live once, in the per-row kernels below (numba); the public batch-first functions are thin
+# wrappers over compiled row loops. Parameters reach the kernels as one packed float64 vector.
+(_M, _JX, _JY, _JZ, _XM, _YM, _ZM, _XT, _ZT, _QD, _DH, _W, _REACT, _SPIN, _OMEGA, _RADIUS, _RHO, _AREA, _SIGMA,
+ _CD0) = range(20)  # fmt: skip
+
+
+@functools.lru_cache(maxsize=64)
+def params_vector(params: Params) -> np.ndarray:
+    """The parameters as the kernels read them: a read-only float64 vector (cached per ``Params``)."""
+    p = params
+    values = (p.mass, p.inertia_xx, p.inertia_yy, p.inertia_zz, p.main_rotor_x, p.main_rotor_y, p.main_rotor_z,
+              p.tail_rotor_x, p.tail_rotor_z, p.Q, p.drag_height, p.weight, float(bool(p.reaction_torque)),
+              float(p.rotor_spin), p.rotor_speed, p.rotor_radius, p.air_density, p.disc_area, p.blade_solidity,
+              p.profile_drag_coefficient)  # fmt: skip
+    vec = np.array(values, dtype=np.float64)
+    vec.setflags(write=False)
+    return vec
+
+
+@row_kernel
+def _rotor_torque(thrust: float, p: np.ndarray) -> float:
+    # Q_M(T) = (|T|^{3/2}/√(2ρA) + ρA(ΩR)³σC_D0/8)/Ω, see the module docstring.
+    T = abs(thrust)
+    rho, A = p[_RHO], p[_AREA]
+    tip_speed = p[_OMEGA] * p[_RADIUS]
+    # T·√T and a cubed product rather than pow(): the same numbers to rounding, several times faster.
+    induced_power = T * math.sqrt(T) / math.sqrt(2.0 * rho * A)
+    profile_power = rho * A * (tip_speed * tip_speed * tip_speed) * p[_SIGMA] * p[_CD0] / 8.0
+    return (induced_power + profile_power) / p[_OMEGA]
+
+
+@row_kernel
+def _reaction_yaw_torque(thrust: float, p: np.ndarray) -> float:
+    # −s·Q_M(T) about body z, or nothing when the reaction torque is switched off.
+    if p[_REACT] == 0.0:
+        return 0.0
+    return -p[_SPIN] * _rotor_torque(thrust, p)
+
+
+@row_kernel
+def _body_wrench(x: np.ndarray, u: np.ndarray, p: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    """Body force and moment about the CoM, FLU, of state row ``x`` and inputs ``u = (T, a, b, T_t)``."""
+    T, a, b, T_t = u[0], u[1], u[2], u[3]
+    # Main rotor: the report's f_M = T(−a, b, −1) in FRD is T(−a, −b, 1) in FLU; tail f_t = (0, T_t, 0).
+    fx, fy = -a * T, -b * T
+    # Momentum drag −Q v acting at r_Q = (0, 0, drag_height).
+    Q = p[_QD]
+    dx, dy, dz = -Q * x[3], -Q * x[4], -Q * x[5]
+    # Gravity −m g Rᵀe3: Rᵀe3 is R's third row (world up seen in the body), entries 12:15 of the state.
+    W = p[_W]
+    Fx = fx + dx - W * x[12]
+    Fy = fy + T_t + dy - W * x[13]
+    Fz = T + dz - W * x[14]
+    xm, ym, zm = p[_XM], p[_YM], p[_ZM]
+    xt, zt = p[_XT], p[_ZT]
+    d = p[_DH]
+    # r_M × f_M + r_t × f_t + r_Q × f_drag (r_t × f_t = (−z_t T_t, 0, x_t T_t); r_Q = (0, 0, d)).
+    tx = ym * T - zm * fy - zt * T_t - d * dy
+    ty = zm * fx - xm * T + d * dx
+    tz = xm * fy - ym * fx + xt * T_t + _reaction_yaw_torque(T, p)
+    return Fx, Fy, Fz, tx, ty, tz
+
+
+@row_kernel
+def _derivative_row(x: np.ndarray, u: np.ndarray, e: np.ndarray, has_e: bool, p: np.ndarray, out: np.ndarray) -> None:
+    """``ẋ`` of one state row into ``out``; ``e`` = (world force, body torque) added when ``has_e``."""
+    Fx, Fy, Fz, tx, ty, tz = _body_wrench(x, u, p)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = x[6], x[7], x[8], x[9], x[10], x[11], x[12], x[13], x[14]
+    if has_e:
+        # A world force enters the body-frame momentum equation as Rᵀ f.
+        Fx += r00 * e[0] + r10 * e[1] + r20 * e[2]
+        Fy += r01 * e[0] + r11 * e[1] + r21 * e[2]
+        Fz += r02 * e[0] + r12 * e[1] + r22 * e[2]
+        tx += e[3]
+        ty += e[4]
+        tz += e[5]
+    vx, vy, vz = x[3], x[4], x[5]
+    wx, wy, wz = x[15], x[16], x[17]
+    m = p[_M]
+    Jx, Jy, Jz = p[_JX], p[_JY], p[_JZ]
+    # ẋ = R v.
+    out[0] = r00 * vx + r01 * vy + r02 * vz
+    out[1] = r10 * vx + r11 * vy + r12 * vz
+    out[2] = r20 * vx + r21 * vy + r22 * vz
+    # m v̇ = −m ω×v + F_B.
+    out[3] = wz * vy - wy * vz + Fx / m
+    out[4] = wx * vz - wz * vx + Fy / m
+    out[5] = wy * vx - wx * vy + Fz / m
+    # Ṙ = R S(ω), row by row: (R S(ω))_i = (R_i1 ωz − R_i2 ωy, R_i2 ωx − R_i0 ωz, R_i0 ωy − R_i1 ωx).
+    for i in range(3):
+        r0, r1, r2 = x[6 + 3 * i], x[7 + 3 * i], x[8 + 3 * i]
+        out[6 + 3 * i] = r1 * wz - r2 * wy
+        out[7 + 3 * i] = r2 * wx - r0 * wz
+        out[8 + 3 * i] = r0 * wy - r1 * wx
+    # J ω̇ = −ω×Jω + τ_B (J diagonal).
+    out[15] = (tx - (Jz - Jy) * wy * wz) / Jx
+    out[16] = (ty - (Jx - Jz) * wz * wx) / Jy
+    out[17] = (tz - (Jy - Jx) * wx * wy) / Jz
+
+
+@row_kernel
+def _kinematics_rows(x: np.ndarray, out: np.ndarray) -> None:
+    for i in range(x.shape[0]):
+        xi, oi = x[i], out[i]
+        for j in range(3):
+            oi[j] = xi[j]
+            # ẋ = R v, row j of R times the body velocity.
+            oi[3 + j] = xi[6 + 3 * j] * xi[3] + xi[7 + 3 * j] * xi[4] + xi[8 + 3 * j] * xi[5]
+            oi[15 + j] = xi[15 + j]
+        for j in range(9):
+            oi[6 + j] = xi[6 + j]
+
+
+@row_kernel
+def _project_row(x: np.ndarray) -> None:
+    project_rotation(x, 6)
+
+
+@row_kernel
+def _project_rows(rows: np.ndarray) -> None:
+    for i in range(rows.shape[0]):
+        project_rotation(rows[i], 6)
+
+
+@row_kernel
+def _derivative_rows(x, u, e, has_e, p, out):
+    map_rows(_derivative_row, x, u, e, has_e, p, out)
+
+
+@row_loop
+def _integrate_serial(x, u, e, has_e, p, dt, n_steps, diverged):
+    rk4_rows(_derivative_row, _project_row, x, u, e, has_e, p, dt, n_steps, diverged)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _integrate_parallel(x, u, e, has_e, p, dt, n_steps, diverged):
+    work = np.empty((x.shape[0], RK4_WORK_ROWS, x.shape[1]))
+    for i in prange(x.shape[0]):
+        ui = u[i] if u.shape[0] > 1 else u[0]
+        ei = e[i] if e.shape[0] > 1 else e[0]
+        diverged[i] = rk4_row(_derivative_row, _project_row, x[i], ui, ei, has_e, p, dt, n_steps, work[i])
+
+
+@row_kernel
+def _body_wrench_rows(x: np.ndarray, u: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    for i in range(out.shape[0]):
+        f = _body_wrench(x[i] if x.shape[0] > 1 else x[0], u[i] if u.shape[0] > 1 else u[0], p)
+        for j in range(6):
+            out[i, j] = f[j]
+
+
+@row_kernel
+def _rotor_torque_map(thrust: np.ndarray, p: np.ndarray, reaction: bool, out: np.ndarray) -> None:
+    for i in range(thrust.shape[0]):
+        out[i] = _reaction_yaw_torque(thrust[i], p) if reaction else _rotor_torque(thrust[i], p)
 
 
 # ----- forces and moments -----
@@ -414,95 +602,83 @@ def rotor_torque(thrust: np.ndarray, params: Params) -> np.ndarray:
     Returns:
         ``Q_M`` (N·m), same shape, ``>= 0``.
     """
-    T = np.abs(np.asarray(thrust, dtype=float))
-    rho, A = params.air_density, params.disc_area
-    tip_speed = params.rotor_speed * params.rotor_radius
-    induced_power = T**1.5 / math.sqrt(2.0 * rho * A)
-    profile_power = rho * A * tip_speed**3 * params.blade_solidity * params.profile_drag_coefficient / 8.0
-    return (induced_power + profile_power) / params.rotor_speed
+    T = np.asarray(thrust, dtype=np.float64)
+    out = np.empty(T.shape)
+    _rotor_torque_map(np.ascontiguousarray(T).reshape(-1), params_vector(params), False, out.reshape(-1))
+    return out
 
 
 def reaction_yaw_torque(thrust: np.ndarray, params: Params) -> np.ndarray:
     """Reaction torque on the fuselage about body z (N·m, FLU): ``−s Q_M(T)``, zero when it is switched off."""
-    T = np.asarray(thrust, dtype=float)
-    if not params.reaction_torque:
-        return np.zeros_like(T)
-    return -params.rotor_spin * rotor_torque(T, params)
+    T = np.asarray(thrust, dtype=np.float64)
+    out = np.empty(T.shape)
+    _rotor_torque_map(np.ascontiguousarray(T).reshape(-1), params_vector(params), True, out.reshape(-1))
+    return out
 
 
 def body_wrench(state: np.ndarray, inputs: np.ndarray, params: Params) -> tuple[np.ndarray, np.ndarray]:
     """Body force F_B (N) and moment τ_B (N·m) about the CoM, both FLU, shape ``(..., 3)`` each.
 
-    Written out by components (the cross products ``r × f`` of each rotor, of the drag, plus the reaction
-    torque) because array-call overhead dominates at the env's batch size of one.
+    The sum of the rotors' forces, the momentum drag and gravity, and of their moments ``r × f`` plus the
+    reaction torque (see the module docstring); the compiled kernel that :func:`derivative` uses.
 
     Args:
         state: States ``(..., 18)``.
         inputs: ``(T, a, b, T_t)``, shape ``(..., 4)``; broadcast against the state's batch.
         params: Helicopter parameters.
     """
-    s = np.asarray(state, dtype=float)
-    u = np.asarray(inputs, dtype=float)
-    batch = np.broadcast_shapes(s.shape[:-1], u.shape[:-1])
-    T, a, b, T_t = u[..., 0], u[..., 1], u[..., 2], u[..., 3]
-    # Main rotor: the report's f_M = T(−a, b, −1) in FRD is T(−a, −b, 1) in FLU; tail f_t = (0, T_t, 0).
-    fx, fy = -a * T, -b * T
-    Q = params.Q
-    dx, dy, dz = -Q * s[..., 3], -Q * s[..., 4], -Q * s[..., 5]
-    # Gravity −m g Rᵀe3: Rᵀe3 is R's third row (world up seen in the body), entries 12:15 of the state.
-    W = params.weight
-    force = np.empty(batch + (3,))
-    force[..., 0] = fx + dx - W * s[..., 12]
-    force[..., 1] = fy + T_t + dy - W * s[..., 13]
-    force[..., 2] = T + dz - W * s[..., 14]
-    xm, ym, zm = params.main_rotor_x, params.main_rotor_y, params.main_rotor_z
-    xt, zt = params.tail_rotor_x, params.tail_rotor_z
-    d = params.drag_height
-    # r_M × f_M + r_t × f_t + r_Q × f_drag (r_t × f_t = (−z_t T_t, 0, x_t T_t); r_Q = (0, 0, d)).
-    torque = np.empty(batch + (3,))
-    torque[..., 0] = ym * T - zm * fy - zt * T_t - d * dy
-    torque[..., 1] = zm * fx - xm * T + d * dx
-    torque[..., 2] = xm * fy - ym * fx + xt * T_t + reaction_yaw_torque(T, params)
-    return force, torque
+    batch = np.broadcast_shapes(np.shape(state)[:-1], np.shape(inputs)[:-1])
+    x = as_rows(state, STATE_SIZE, batch, "state")
+    u = as_rows(inputs, INPUT_SIZE, batch, "inputs")
+    out = np.empty((math.prod(batch), 6))
+    _body_wrench_rows(x, u, params_vector(params), out)
+    out = out.reshape(batch + (6,))
+    return out[..., :3], out[..., 3:]
 
 
-def derivative(state: np.ndarray, inputs: np.ndarray, params: Params) -> np.ndarray:
+def derivative(state: np.ndarray, inputs: np.ndarray, params: Params, external: np.ndarray | None = None) -> np.ndarray:
     """``ẋ = R v``, ``m v̇ = −m ω×v + F_B``, ``Ṙ = R S(ω)``, ``J ω̇ = −ω×Jω + τ_B`` (batch-first, pure).
 
     Args:
         state: States ``(..., 18)``.
         inputs: ``(T, a, b, T_t)``, ``(..., 4)``; broadcast against the state's batch.
         params: Helicopter parameters.
+        external: Optional external wrench ``(..., 6)``: a force in the WORLD frame (N) and a torque in the
+            BODY frame (N·m) about the CoM, added to ``F_B`` (as ``Rᵀ f``) and ``τ_B``; ``None`` for none.
 
     Returns:
         State derivatives, ``(..., 18)``.
     """
-    s = np.asarray(state, dtype=float)
-    force, torque = body_wrench(s, inputs, params)
-    batch = force.shape[:-1]
-    if s.shape[:-1] != batch:
-        s = np.broadcast_to(s, batch + (STATE_SIZE,))
-    R = rotation(s)
-    vx, vy, vz = s[..., 3], s[..., 4], s[..., 5]
-    wx, wy, wz = s[..., 15], s[..., 16], s[..., 17]
-    m = params.mass
-    Jx, Jy, Jz = params.inertia_xx, params.inertia_yy, params.inertia_zz
-    out = np.empty(batch + (STATE_SIZE,))
-    out[..., 0:3] = (R @ s[..., 3:6, None])[..., 0]
-    out[..., 3] = wz * vy - wy * vz + force[..., 0] / m
-    out[..., 4] = wx * vz - wz * vx + force[..., 1] / m
-    out[..., 5] = wy * vx - wx * vy + force[..., 2] / m
-    # Ṙ = R S(ω), column by column: R S(ω) e_j = R (ω × e_j).
-    c0, c1, c2 = R[..., :, 0], R[..., :, 1], R[..., :, 2]
-    R_dot = np.empty(batch + (3, 3))
-    R_dot[..., :, 0] = c1 * wz[..., None] - c2 * wy[..., None]
-    R_dot[..., :, 1] = c2 * wx[..., None] - c0 * wz[..., None]
-    R_dot[..., :, 2] = c0 * wy[..., None] - c1 * wx[..., None]
-    out[..., 6:15] = R_dot.reshape(batch + (9,))
-    out[..., 15] = (torque[..., 0] - (Jz - Jy) * wy * wz) / Jx
-    out[..., 16] = (torque[..., 1] - (Jx - Jz) * wz * wx) / Jy
-    out[..., 17] = (torque[..., 2] - (Jy - Jx) * wx * wy) / Jz
-    return out
+    return evaluate_compiled(_derivative_rows, state, inputs, external, params_vector(params), STATE_SIZE, INPUT_SIZE)
+
+
+def integrate_rows(
+    state: np.ndarray,
+    inputs: np.ndarray,
+    params: Params,
+    dt: float,
+    n_steps: int = 1,
+    external: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``n_steps`` compiled RK4 steps of ``dt``, each followed by :func:`project`, inputs and wrench held.
+
+    Equals ``integrate(derivative, state, inputs, params, dt, n_steps, project)`` row by row (see
+    :func:`rwvtol_gym.integrators.integrate_compiled`, which also documents the divergence flag).
+
+    Args:
+        state: States ``(N, 18)`` or ``(18,)``.
+        inputs: Inputs ``(N, 4)`` or ``(4,)``.
+        params: Helicopter parameters.
+        dt: Step (s).
+        n_steps: Number of steps.
+        external: External wrench ``(N, 6)`` or ``(6,)`` as in :func:`derivative`, or ``None``.
+
+    Returns:
+        ``(state, diverged)``.
+    """
+    return integrate_compiled(
+        _integrate_serial, _integrate_parallel, state, inputs, params_vector(params), dt, n_steps, external
+    )
 
 
 # ----- hover trim -----

@@ -30,6 +30,12 @@ Without motor lag the rotor speeds are the inputs and jump at each control insta
 ``I_r ω̇_i`` term are zero between jumps (an impulse at a jump is not modelled, as in the report).
 Thrust is ``k ω²`` for the inputs' range ``[0, ω_max]``; negative rotor speeds are outside the model.
 
+Implementation. The equations above are written once, in a numba-compiled kernel over one state row
+(``_derivative_row``, which reads the mixer of :func:`allocation_matrix` from :func:`params_vector`);
+:func:`derivative` and :func:`integrate_rows` (compiled RK4 with :func:`project`, the envs' hot path) are thin
+batch-first wrappers over compiled loops across rows. An optional external wrench (world force ``f``, body
+torque) adds ``f`` to ``m ξ̈`` and the torque to ``I ν̇``.
+
 State layout. Without motor lag ``STATE_SIZE = 13``; with motor lag the six actual rotor speeds are appended,
 so the size depends on the parameters: use :func:`state_size(params) <state_size>`.
 
@@ -74,8 +80,21 @@ from dataclasses import dataclass, fields
 from functools import lru_cache
 
 import numpy as np
+from numba import njit, prange
 
-from rwvtol_gym.spatial import normalize_quat, quat_rate_matrix, quat_to_rot, rot_to_quat
+from rwvtol_gym.integrators import (
+    RK4_WORK_ROWS,
+    evaluate_compiled,
+    integrate_compiled,
+    map_rows,
+    rk4_row,
+    rk4_rows,
+    row_kernel,
+    row_loop,
+)
+from rwvtol_gym.spatial import rot_to_quat
+from rwvtol_gym.vehicles._compiled import kinematics as _kinematics
+from rwvtol_gym.vehicles._compiled import normalize_quaternion, quaternion_to_rotation
 
 #: State size without motor lag; with lag it is 19 (see :func:`state_size`).
 STATE_SIZE = 13
@@ -92,7 +111,6 @@ FIREFLY_ROTOR_ANGLES = tuple(float(a) for a in np.deg2rad(30.0 + np.arange(6) * 
 ALTERNATING_SPINS = (1, -1, 1, -1, 1, -1)
 
 _P, _V, _Q, _W, _RS = slice(0, 3), slice(3, 6), slice(6, 10), slice(10, 13), slice(13, 19)
-_E3 = np.array([0.0, 0.0, 1.0])
 
 
 @dataclass(frozen=True)
@@ -270,6 +288,15 @@ def rotor_speeds_from_wrench(thrust: np.ndarray, torque: np.ndarray, params: Par
     return np.sqrt(np.clip(w2, 0.0, params.max_rotor_speed**2))
 
 
+def _matvec(M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``M @ v`` over the last axes as an elementwise product and sum.
+
+    Unlike ``@`` (BLAS picks gemv or gemm by shape, with different rounding), this rounds identically for
+    one state and for a batch, so a batch of N gives bit for bit the N single results.
+    """
+    return np.sum(M * v[..., None, :], axis=-1)
+
+
 def hover_rotor_speed(params: Params) -> np.ndarray:
     """Rotor speeds that hold a level hover, shape ``(6,)`` (rad/s).
 
@@ -286,14 +313,167 @@ def hover_rotor_speed(params: Params) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------------------------------------------
-# Dynamics
-def derivative(state: np.ndarray, inputs: np.ndarray, params: Params) -> np.ndarray:
+# Dynamics: one compiled per-row kernel (numba); the public batch-first functions wrap compiled row loops.
+(_M, _G, _IXX, _IYY, _IZZ, _IR, _TAU, _LAG) = range(8)
+_SPINS = slice(8, 14)
+_MIXER = slice(14, 38)  # the 4×6 allocation matrix, row-major
+_PVEC_SIZE = 38
+
+
+@lru_cache(maxsize=64)
+def params_vector(params: Params) -> np.ndarray:
+    """The parameters as the kernel reads them: a read-only float64 vector (cached per ``Params``).
+
+    It carries the geometry-derived mixer of :func:`allocation_matrix` (its single source), not the geometry.
+    """
+    p = params
+    vec = np.empty(_PVEC_SIZE)
+    vec[:8] = (p.mass, p.gravity, p.inertia_xx, p.inertia_yy, p.inertia_zz, p.rotor_inertia,
+               p.motor_time_constant, float(p.has_motor_lag))  # fmt: skip
+    vec[_SPINS] = p.spins
+    vec[_MIXER] = _mixer(p).reshape(-1)
+    vec.setflags(write=False)
+    return vec
+
+
+@row_kernel
+def _derivative_row(x: np.ndarray, u: np.ndarray, e: np.ndarray, has_e: bool, p: np.ndarray, out: np.ndarray) -> None:
+    """``ẋ`` of one state row into ``out`` (PHYSICS.md §2); ``e`` = (world force, body torque) when ``has_e``."""
+    lag = p[_LAG] != 0.0
+    # Rotor speeds: states with motor lag (then ω̇ drives the reaction torque I_r ω̇), inputs without. (Indexed,
+    # not sliced: a view would cost a reference count per call.)
+    w0 = x[13] if lag else u[0]
+    w1 = x[14] if lag else u[1]
+    w2 = x[15] if lag else u[2]
+    w3 = x[16] if lag else u[3]
+    w4 = x[17] if lag else u[4]
+    w5 = x[18] if lag else u[5]
+    w = (w0, w1, w2, w3, w4, w5)
+    # Aerodynamic wrench from the geometry-derived mixer: (T, τ_x, τ_y, τ_z) = A ω².
+    T = 0.0
+    tau_x = 0.0
+    tau_y = 0.0
+    tau_z = 0.0
+    for j in range(6):
+        wj2 = w[j] * w[j]
+        T += p[14 + j] * wj2
+        tau_x += p[20 + j] * wj2
+        tau_y += p[26 + j] * wj2
+        tau_z += p[32 + j] * wj2
+    if lag:
+        # ω̇_i = (ω_cmd,i − ω_i)/τ_m, and the reaction of accelerating the rotors, −Σ s_i I_r ω̇_i about z_B.
+        spin_accel = 0.0
+        for j in range(6):
+            w_dot = (u[j] - w[j]) / p[_TAU]
+            out[13 + j] = w_dot
+            spin_accel += w_dot * p[8 + j]
+        tau_z -= p[_IR] * spin_accel
+
+    # Translation: m ξ̈ = −m g e3 + R(q)(0, 0, T) (+ f); only the third column of R(q) is needed.
+    q0, q1, q2, q3 = x[6], x[7], x[8], x[9]
+    _, _, r02, _, _, r12, _, _, r22 = quaternion_to_rotation(q0, q1, q2, q3)
+    m = p[_M]
+    out[0], out[1], out[2] = x[3], x[4], x[5]
+    out[3] = r02 * (T / m)
+    out[4] = r12 * (T / m)
+    out[5] = r22 * (T / m) - p[_G]
+    if has_e:
+        out[3] += e[0] / m
+        out[4] += e[1] / m
+        out[5] += e[2] / m
+        tau_x += e[3]
+        tau_y += e[4]
+        tau_z += e[5]
+
+    # Rotation: I ν̇ = −ν × Iν − Γ + τ with the rotors' gyroscopic torque
+    # Γ = I_r ν × (0, 0, ω_Γ) = I_r ω_Γ (ν_y, −ν_x, 0), ω_Γ = Σ s_i ω_i.
+    nx, ny, nz = x[10], x[11], x[12]
+    Ixx, Iyy, Izz = p[_IXX], p[_IYY], p[_IZZ]
+    spin_sum = 0.0
+    for j in range(6):
+        spin_sum += w[j] * p[8 + j]
+    gyro = p[_IR] * spin_sum
+    hx, hy, hz = Ixx * nx, Iyy * ny, Izz * nz
+    mx = tau_x - (ny * hz - nz * hy) - gyro * ny
+    my = tau_y - (nz * hx - nx * hz) + gyro * nx
+    mz = tau_z - (nx * hy - ny * hx)
+    out[10] = mx / Ixx
+    out[11] = my / Iyy
+    out[12] = mz / Izz
+
+    # q̇ = E(q) ν = ½ q ⊗ (0, ν).
+    out[6] = 0.5 * (-q1 * nx - q2 * ny - q3 * nz)
+    out[7] = 0.5 * (q0 * nx - q3 * ny + q2 * nz)
+    out[8] = 0.5 * (q3 * nx + q0 * ny - q1 * nz)
+    out[9] = 0.5 * (-q2 * nx + q1 * ny + q0 * nz)
+
+
+@row_kernel
+def _kinematics_rows(x: np.ndarray, out: np.ndarray) -> None:
+    for i in range(x.shape[0]):
+        xi, oi = x[i], out[i]
+        for j in range(6):
+            oi[j] = xi[j]
+        R = quaternion_to_rotation(xi[6], xi[7], xi[8], xi[9])
+        for j in range(9):
+            oi[6 + j] = R[j]
+        for j in range(3):
+            oi[15 + j] = xi[10 + j]
+
+
+def kinematics(state: np.ndarray) -> np.ndarray:
+    """World position, world velocity, R(q) (row-major) and body rates in one array, ``(..., 18)``."""
+    return _kinematics(_kinematics_rows, state)
+
+
+@row_kernel
+def _project_row(x: np.ndarray) -> None:
+    normalize_quaternion(x, 6)
+
+
+@row_kernel
+def _project_rows(rows: np.ndarray) -> None:
+    for i in range(rows.shape[0]):
+        normalize_quaternion(rows[i], 6)
+
+
+@row_kernel
+def _derivative_rows(x, u, e, has_e, p, out):
+    map_rows(_derivative_row, x, u, e, has_e, p, out)
+
+
+@row_loop
+def _integrate_serial(x, u, e, has_e, p, dt, n_steps, diverged):
+    rk4_rows(_derivative_row, _project_row, x, u, e, has_e, p, dt, n_steps, diverged)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _integrate_parallel(x, u, e, has_e, p, dt, n_steps, diverged):
+    work = np.empty((x.shape[0], RK4_WORK_ROWS, x.shape[1]))
+    for i in prange(x.shape[0]):
+        ui = u[i] if u.shape[0] > 1 else u[0]
+        ei = e[i] if e.shape[0] > 1 else e[0]
+        diverged[i] = rk4_row(_derivative_row, _project_row, x[i], ui, ei, has_e, p, dt, n_steps, work[i])
+
+
+def _check_state_size(x: np.ndarray, params: Params) -> int:
+    n = state_size(params)
+    if np.shape(x)[-1:] != (n,):
+        got = np.shape(x)[-1] if np.ndim(x) else "a scalar"
+        raise ValueError(f"state must have {n} entries for these params (motor lag: {params.has_motor_lag}), "
+                         f"got {got}")  # fmt: skip
+    return n
+
+
+def derivative(state: np.ndarray, inputs: np.ndarray, params: Params, external: np.ndarray | None = None) -> np.ndarray:
     """State derivative of the hexacopter (PHYSICS.md §2), batch-first and pure.
 
     Args:
         state: States, shape ``(..., state_size(params))``.
         inputs: Rotor speeds ``ω`` (no lag) or commanded rotor speeds (lag), rad/s, shape ``(..., 6)``.
         params: The vehicle.
+        external: Optional external wrench ``(..., 6)``: a force in the WORLD frame (N) added to ``m ξ̈`` and
+            a torque in the BODY frame (N·m) added to ``I ν̇``; ``None`` for none.
 
     Returns:
         ``ẋ``, shape of the broadcast of ``state`` and ``inputs`` batch dims + ``(state_size(params),)``.
@@ -301,77 +481,46 @@ def derivative(state: np.ndarray, inputs: np.ndarray, params: Params) -> np.ndar
     Raises:
         ValueError: If the state length does not match ``state_size(params)``.
     """
-    x = np.asarray(state, dtype=float)
-    u = np.asarray(inputs, dtype=float)
-    n = state_size(params)
-    if x.shape[-1] != n:
-        raise ValueError(f"state must have {n} entries for these params (motor lag: {params.has_motor_lag}), "
-                         f"got {x.shape[-1]}")  # fmt: skip
-    if x.shape[:-1] != u.shape[:-1]:
-        batch = np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
-        x = np.broadcast_to(x, batch + (n,))
-        u = np.broadcast_to(u, batch + (INPUT_SIZE,))
-    v, q, nu = x[..., _V], x[..., _Q], x[..., _W]
-    s = params.spins
-
-    # Rotor speeds: states with motor lag (then ω̇ drives the reaction torque I_r ω̇), inputs without.
-    if params.has_motor_lag:
-        w = x[..., _RS]
-        w_dot = (u - w) / params.motor_time_constant
-    else:
-        w = u
-        w_dot = None
-
-    # Aerodynamic wrench from the geometry-derived mixer: (T, τ_x, τ_y, τ_z).
-    wrench = _matvec(_mixer(params), w * w)
-    T = wrench[..., 0]
-    tau = wrench[..., 1:]
-    if w_dot is not None:
-        # Reaction of accelerating the rotors: −Σ s_i I_r ω̇_i about z_B.
-        tau[..., 2] -= params.rotor_inertia * np.sum(w_dot * s, axis=-1)
-
-    # Translation: m ξ̈ = −m g e3 + R(q)(0, 0, T); only the third column of R is needed.
-    R = quat_to_rot(q)
-    acc = R[..., :, 2] * (T / params.mass)[..., None] - params.gravity * _E3
-
-    # Rotation: I ν̇ = −ν × Iν − Γ + τ with the rotors' gyroscopic torque
-    # Γ = I_r ν × (0, 0, ω_Γ) = I_r ω_Γ (ν_y, −ν_x, 0).
-    inertia = params.inertia_diagonal
-    gyro = params.rotor_inertia * np.sum(w * s, axis=-1)
-    moment = tau - _cross(nu, inertia * nu)
-    moment[..., 0] -= gyro * nu[..., 1]
-    moment[..., 1] += gyro * nu[..., 0]
-    nu_dot = moment / inertia
-
-    q_dot = _matvec(quat_rate_matrix(q), nu)
-    parts = [v, acc, q_dot, nu_dot]
-    if w_dot is not None:
-        parts.append(w_dot)
-    return np.concatenate(parts, axis=-1)
+    n = _check_state_size(state, params)
+    return evaluate_compiled(_derivative_rows, state, inputs, external, params_vector(params), n, INPUT_SIZE)
 
 
-def _matvec(M: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``M @ v`` over the last axes as an elementwise product and sum.
+def integrate_rows(
+    state: np.ndarray,
+    inputs: np.ndarray,
+    params: Params,
+    dt: float,
+    n_steps: int = 1,
+    external: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``n_steps`` compiled RK4 steps of ``dt``, each followed by :func:`project`, inputs and wrench held.
 
-    Unlike ``@`` (BLAS picks gemv or gemm by shape, with different rounding), this rounds identically for
-    one state and for a batch, so a batch of N gives bit for bit the N single results.
+    Equals ``integrate(derivative, state, inputs, params, dt, n_steps, project)`` row by row (see
+    :func:`rwvtol_gym.integrators.integrate_compiled`, which also documents the divergence flag).
+
+    Args:
+        state: States ``(N, state_size(params))`` or one state.
+        inputs: Inputs ``(N, 6)`` or ``(6,)``.
+        params: The vehicle.
+        dt: Step (s).
+        n_steps: Number of steps.
+        external: External wrench ``(N, 6)`` or ``(6,)`` as in :func:`derivative`, or ``None``.
+
+    Returns:
+        ``(state, diverged)``.
     """
-    return np.sum(M * v[..., None, :], axis=-1)
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    # Component form of a × b: np.cross costs ~20 µs per call, several times the rest of a small batch.
-    return np.stack(
-        [a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-         a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-         a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)  # fmt: skip
+    _check_state_size(state, params)
+    return integrate_compiled(
+        _integrate_serial, _integrate_parallel, state, inputs, params_vector(params), dt, n_steps, external
+    )
 
 
 def project(state: np.ndarray) -> np.ndarray:
     """Renormalise the quaternion (report §3.3.3); the rest of the state is unchanged."""
     x = np.array(state, dtype=float)
-    x[..., _Q] = normalize_quat(x[..., _Q])
-    return x
+    rows = np.ascontiguousarray(x.reshape(-1, x.shape[-1]))
+    _project_rows(rows)
+    return rows.reshape(x.shape)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -423,7 +572,8 @@ def quaternion(state: np.ndarray) -> np.ndarray:
 
 def rotation(state: np.ndarray) -> np.ndarray:
     """R(q) body → world, shape ``(..., 3, 3)``."""
-    return quat_to_rot(np.asarray(state)[..., _Q])
+    R = kinematics(state)[..., 6:15]
+    return R.reshape(R.shape[:-1] + (3, 3))
 
 
 def body_rates(state: np.ndarray) -> np.ndarray:

@@ -34,6 +34,12 @@ Because the stop is applied to the rate, a fixed-step integrator can overshoot i
 The tilt-rate bound ``tilt_rate_limit`` is a bound of the COMMAND (:func:`command_to_inputs` clips to it);
 :func:`derivative` applies whatever model input it is given, so a controller can be simulated unsaturated.
 
+Implementation. The allocation and the dynamics are written once, in numba-compiled kernels over one propeller
+and one state row (``_propeller_columns``, ``_derivative_row``); :func:`force_matrix` and its siblings,
+:func:`effective_tilt_rates`, :func:`derivative` and :func:`integrate_rows` (compiled RK4 with :func:`project`,
+the envs' hot path) are thin batch-first wrappers over compiled loops across rows. An optional external wrench
+(world force ``f``, body torque) adds ``f`` to ``m p̈`` and the torque to ``I ω̇``.
+
 State layout (``STATE_SIZE = 22``):
 
     ======  ===========================================  =========
@@ -64,12 +70,27 @@ Sources of the parameters:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
+from functools import lru_cache
 
 import numpy as np
+from numba import njit, prange
 from scipy.optimize import minimize
 
-from rwvtol_gym.spatial import hat, project_to_so3, rot_x, rot_z
+from rwvtol_gym.integrators import (
+    RK4_WORK_ROWS,
+    evaluate_compiled,
+    integrate_compiled,
+    map_rows,
+    rk4_row,
+    rk4_rows,
+    row_kernel,
+    row_loop,
+)
+from rwvtol_gym.spatial import rot_x, rot_z
+from rwvtol_gym.vehicles._compiled import kinematics as _kinematics
+from rwvtol_gym.vehicles._compiled import project_rotation
 
 STATE_SIZE = 22
 INPUT_SIZE = 8
@@ -259,38 +280,81 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
-def _wrench_columns(axes: np.ndarray, params: Params) -> tuple[np.ndarray, np.ndarray]:
-    """Force and torque per unit ``w_i`` for propeller spin axes ``axes`` (..., 4, 3), as (..., 3, 4).
+# The allocation and the dynamics are compiled (numba) per-row kernels: the public batch-first functions are
+# thin wrappers over compiled row loops, so F(α), τ(α) and their derivatives have one implementation, which
+# the dynamics kernel shares. Parameters reach the kernels as one packed float64 vector.
+(_MASS, _GRAV, _IXX, _IYY, _IZZ, _ARM, _KF, _KM, _TILT_LIMIT) = range(9)
+#: Columns of Rz_i for the kernels: Rz_i e1 = (cos θ_i, sin θ_i, 0) and Rz_i e2 = (−sin θ_i, cos θ_i, 0), from
+#: the same ``_ARM_ROTATIONS`` (so cos(π/2) is the same rounded 6e−17 everywhere).
+_ARM_E1 = np.ascontiguousarray(_ARM_ROTATIONS[:, :, 0])
+_ARM_E2 = np.ascontiguousarray(_ARM_ROTATIONS[:, :, 1])
+_SPINS = np.ascontiguousarray(SPIN_DIRECTIONS)
 
-    Force column ``σ_i k_f n_i``; torque column ``O_Pi × σ_i k_f n_i − k_m n_i``. Both are linear in the axis
-    ``n_i``, so the same map gives the α-derivatives when fed ``∂n_i/∂α_i``.
+
+@lru_cache(maxsize=64)
+def params_vector(params: Params) -> np.ndarray:
+    """The parameters as the kernels read them: a read-only float64 vector (cached per ``Params``)."""
+    p = params
+    vec = np.array([p.mass, p.gravity, p.inertia_xx, p.inertia_yy, p.inertia_zz, p.arm_length,
+                    p.thrust_coefficient, p.drag_coefficient, p.tilt_limit], dtype=np.float64)  # fmt: skip
+    vec.setflags(write=False)
+    return vec
+
+
+@row_kernel
+def _propeller_columns(alpha: float, i: int, p: np.ndarray, derivative: bool) -> tuple[float, ...]:
+    """Force and torque per unit ``w_i`` of propeller ``i`` at tilt ``alpha``: ``(f_x, f_y, f_z, τ_x, τ_y, τ_z)``.
+
+    Force ``σ_i k_f n_i``; torque ``O_Pi × σ_i k_f n_i − k_m n_i``, with the spin axis
+    ``n_i = R_Pi e3 = Rz_i·(0, −sin α_i, cos α_i) = −sin α_i Rz_i e2 + cos α_i e3``. Both are linear in
+    ``n_i``, so ``derivative=True`` gives the α-derivatives by feeding ``∂n_i/∂α_i = −R_Pi e2
+    = −cos α_i Rz_i e2 − sin α_i e3``.
     """
-    thrust = (SPIN_DIRECTIONS[:, None] * params.thrust_coefficient) * axes
-    torque = cross(propeller_positions(params), thrust) - params.drag_coefficient * axes
-    return np.swapaxes(thrust, -1, -2), np.swapaxes(torque, -1, -2)
+    s, c = math.sin(alpha), math.cos(alpha)
+    if derivative:
+        a2, a3 = -c, -s
+    else:
+        a2, a3 = -s, c
+    nx = a2 * _ARM_E2[i, 0]
+    ny = a2 * _ARM_E2[i, 1]
+    nz = a2 * _ARM_E2[i, 2] + a3
+    k = _SPINS[i] * p[_KF]
+    fx, fy, fz = k * nx, k * ny, k * nz
+    L = p[_ARM]
+    ox, oy, oz = L * _ARM_E1[i, 0], L * _ARM_E1[i, 1], L * _ARM_E1[i, 2]  # O_Pi = Rz_i (L, 0, 0)
+    km = p[_KM]
+    tx = oy * fz - oz * fy - km * nx
+    ty = oz * fx - ox * fz - km * ny
+    tz = ox * fy - oy * fx - km * nz
+    return fx, fy, fz, tx, ty, tz
 
 
-def _spin_axes(alpha: np.ndarray) -> np.ndarray:
-    """``n_i = R_Pi e3 = Rz_i·(0, −sin α_i, cos α_i)`` in body axes, shape ``(..., 4, 3)``.
+@row_kernel
+def _columns_rows(alpha: np.ndarray, p: np.ndarray, derivative: bool, F: np.ndarray, tau: np.ndarray) -> None:
+    # F[r], tau[r] (3, 4) for each row r of alpha (N, 4).
+    for r in range(alpha.shape[0]):
+        for i in range(4):
+            fx, fy, fz, tx, ty, tz = _propeller_columns(alpha[r, i], i, p, derivative)
+            F[r, 0, i], F[r, 1, i], F[r, 2, i] = fx, fy, fz
+            tau[r, 0, i], tau[r, 1, i], tau[r, 2, i] = tx, ty, tz
 
-    Written with the columns of Rz_i instead of forming R_Pi (the same product, a hot path of the
-    controller); a test checks it against :func:`propeller_rotations`.
-    """
-    alpha = np.asarray(alpha, dtype=float)[..., None]
-    return -np.sin(alpha) * _ARM_ROTATIONS[:, :, 1] + np.cos(alpha) * _ARM_ROTATIONS[:, :, 2]
 
-
-def _spin_axes_derivative(alpha: np.ndarray) -> np.ndarray:
-    """``∂n_i/∂α_i = Rz_i·Rx(α_i)·S(e1)·e3 = −R_Pi e2 = Rz_i·(0, −cos α_i, −sin α_i)``, ``(..., 4, 3)``."""
-    alpha = np.asarray(alpha, dtype=float)[..., None]
-    return -np.cos(alpha) * _ARM_ROTATIONS[:, :, 1] - np.sin(alpha) * _ARM_ROTATIONS[:, :, 2]
+def _columns(alpha: np.ndarray, params: Params, derivative: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """``(F(α), τ(α))`` (or their α-derivatives), each ``(..., 3, 4)``."""
+    a = np.asarray(alpha, dtype=np.float64)
+    if a.shape[-1:] != (4,):
+        raise ValueError(f"alpha must have 4 entries in its last axis, got shape {a.shape}")
+    batch = a.shape[:-1]
+    rows = np.ascontiguousarray(a.reshape(-1, 4))
+    F = np.empty((rows.shape[0], 3, 4))
+    tau = np.empty((rows.shape[0], 3, 4))
+    _columns_rows(rows, params_vector(params), derivative, F, tau)
+    return F.reshape(batch + (3, 4)), tau.reshape(batch + (3, 4))
 
 
 def allocation_matrices(alpha: np.ndarray, params: Params) -> tuple[np.ndarray, ...]:
-    """``(F, τ, D_F, D_τ)`` in one pass, each ``(..., 3, 4)`` (what the DFL controller needs together)."""
-    axes = np.stack([_spin_axes(alpha), _spin_axes_derivative(alpha)], axis=-3)
-    thrust, torque = _wrench_columns(axes, params)
-    return thrust[..., 0, :, :], torque[..., 0, :, :], thrust[..., 1, :, :], torque[..., 1, :, :]
+    """``(F, τ, D_F, D_τ)`` in one call, each ``(..., 3, 4)`` (what the DFL controller needs together)."""
+    return _columns(alpha, params) + _columns(alpha, params, derivative=True)
 
 
 def force_matrix(alpha: np.ndarray, params: Params) -> np.ndarray:
@@ -303,22 +367,22 @@ def force_matrix(alpha: np.ndarray, params: Params) -> np.ndarray:
     Returns:
         F, shape ``(..., 3, 4)``.
     """
-    return _wrench_columns(_spin_axes(alpha), params)[0]
+    return _columns(alpha, params)[0]
 
 
 def torque_matrix(alpha: np.ndarray, params: Params) -> np.ndarray:
     """τ(α): body torque about the CoM per unit ``w`` (thrust moments plus drag torques), ``(..., 3, 4)``."""
-    return _wrench_columns(_spin_axes(alpha), params)[1]
+    return _columns(alpha, params)[1]
 
 
 def force_matrix_derivative(alpha: np.ndarray, params: Params) -> np.ndarray:
     """D_F(α): column i is ∂(column i of F)/∂α_i (column i of F depends on α_i only), ``(..., 3, 4)``."""
-    return _wrench_columns(_spin_axes_derivative(alpha), params)[0]
+    return _columns(alpha, params, derivative=True)[0]
 
 
 def torque_matrix_derivative(alpha: np.ndarray, params: Params) -> np.ndarray:
     """D_τ(α): column i is ∂(column i of τ)/∂α_i, shape ``(..., 3, 4)``."""
-    return _wrench_columns(_spin_axes_derivative(alpha), params)[1]
+    return _columns(alpha, params, derivative=True)[1]
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -383,6 +447,20 @@ def make_state(
     return np.concatenate([np.broadcast_to(x, batch + x.shape[-1:]) for x in parts], axis=-1)
 
 
+@row_kernel
+def _effective_tilt_rate(alpha: float, rate: float, limit: float) -> float:
+    # A servo at (or past) its stop cannot drive further out; a rate back towards the centre passes.
+    if (alpha >= limit and rate > 0.0) or (alpha <= -limit and rate < 0.0):
+        return 0.0
+    return rate
+
+
+@row_kernel
+def _effective_tilt_rates_map(alpha: np.ndarray, rates: np.ndarray, limit: float, out: np.ndarray) -> None:
+    for i in range(out.shape[0]):
+        out[i] = _effective_tilt_rate(alpha[i], rates[i], limit)
+
+
 def effective_tilt_rates(alpha: np.ndarray, tilt_rates: np.ndarray, params: Params) -> np.ndarray:
     """α̇ after the tilt stops: a rate pushing an angle at or past ``±tilt_limit`` further out is zeroed.
 
@@ -394,13 +472,104 @@ def effective_tilt_rates(alpha: np.ndarray, tilt_rates: np.ndarray, params: Para
     Returns:
         α̇ (rad/s), ``(..., 4)``.
     """
-    alpha = np.asarray(alpha, dtype=float)
-    rates = np.asarray(tilt_rates, dtype=float)
-    blocked = ((alpha >= params.tilt_limit) & (rates > 0.0)) | ((alpha <= -params.tilt_limit) & (rates < 0.0))
-    return np.where(blocked, 0.0, rates)
+    alpha, rates = np.broadcast_arrays(np.asarray(alpha, dtype=np.float64), np.asarray(tilt_rates, dtype=np.float64))
+    out = np.empty(alpha.shape)
+    _effective_tilt_rates_map(
+        np.ascontiguousarray(alpha).reshape(-1), np.ascontiguousarray(rates).reshape(-1), params.tilt_limit,
+        out.reshape(-1),
+    )  # fmt: skip
+    return out
 
 
-def derivative(state: np.ndarray, inputs: np.ndarray, params: Params) -> np.ndarray:
+@row_kernel
+def _derivative_row(x: np.ndarray, u: np.ndarray, e: np.ndarray, has_e: bool, p: np.ndarray, out: np.ndarray) -> None:
+    """``ẋ`` of one state row into ``out``; ``e`` = (world force, body torque) added when ``has_e``."""
+    # Body wrench of the four propeller groups (thrust + thrust moments + drag torques): F(α) w, τ(α) w.
+    Fx = Fy = Fz = Tx = Ty = Tz = 0.0
+    for i in range(4):
+        fx, fy, fz, tx, ty, tz = _propeller_columns(x[18 + i], i, p, False)
+        w = u[i]
+        Fx += fx * w
+        Fy += fy * w
+        Fz += fz * w
+        Tx += tx * w
+        Ty += ty * w
+        Tz += tz * w
+    if has_e:
+        Tx += e[3]
+        Ty += e[4]
+        Tz += e[5]
+    m = p[_MASS]
+    # p̈ = −g e3 + R F(α) w / m (+ f/m).
+    out[0], out[1], out[2] = x[3], x[4], x[5]
+    for r in range(3):
+        out[3 + r] = (x[6 + 3 * r] * Fx + x[7 + 3 * r] * Fy + x[8 + 3 * r] * Fz) / m
+    out[5] -= p[_GRAV]
+    if has_e:
+        out[3] += e[0] / m
+        out[4] += e[1] / m
+        out[5] += e[2] / m
+    # Ṙ = R S(ω), row by row: (R S(ω))_r = (R_r1 ωz − R_r2 ωy, R_r2 ωx − R_r0 ωz, R_r0 ωy − R_r1 ωx).
+    wx, wy, wz = x[15], x[16], x[17]
+    for r in range(3):
+        r0, r1, r2 = x[6 + 3 * r], x[7 + 3 * r], x[8 + 3 * r]
+        out[6 + 3 * r] = r1 * wz - r2 * wy
+        out[7 + 3 * r] = r2 * wx - r0 * wz
+        out[8 + 3 * r] = r0 * wy - r1 * wx
+    # ω̇ = I⁻¹(τ(α) w − ω × Iω) (I diagonal).
+    Ixx, Iyy, Izz = p[_IXX], p[_IYY], p[_IZZ]
+    hx, hy, hz = Ixx * wx, Iyy * wy, Izz * wz
+    out[15] = (Tx - (wy * hz - wz * hy)) / Ixx
+    out[16] = (Ty - (wz * hx - wx * hz)) / Iyy
+    out[17] = (Tz - (wx * hy - wy * hx)) / Izz
+    # α̇ = w_α, stopped at the tilt limits.
+    for i in range(4):
+        out[18 + i] = _effective_tilt_rate(x[18 + i], u[4 + i], p[_TILT_LIMIT])
+
+
+@row_kernel
+def _kinematics_rows(x: np.ndarray, out: np.ndarray) -> None:
+    for i in range(x.shape[0]):
+        for j in range(18):
+            out[i, j] = x[i, j]
+
+
+def kinematics(state: np.ndarray) -> np.ndarray:
+    """World position, world velocity, R (row-major) and body rates in one array, ``(..., 18)``."""
+    return _kinematics(_kinematics_rows, state)
+
+
+@row_kernel
+def _project_row(x: np.ndarray) -> None:
+    project_rotation(x, 6)
+
+
+@row_kernel
+def _project_rows(rows: np.ndarray) -> None:
+    for i in range(rows.shape[0]):
+        project_rotation(rows[i], 6)
+
+
+@row_kernel
+def _derivative_rows(x, u, e, has_e, p, out):
+    map_rows(_derivative_row, x, u, e, has_e, p, out)
+
+
+@row_loop
+def _integrate_serial(x, u, e, has_e, p, dt, n_steps, diverged):
+    rk4_rows(_derivative_row, _project_row, x, u, e, has_e, p, dt, n_steps, diverged)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _integrate_parallel(x, u, e, has_e, p, dt, n_steps, diverged):
+    work = np.empty((x.shape[0], RK4_WORK_ROWS, x.shape[1]))
+    for i in prange(x.shape[0]):
+        ui = u[i] if u.shape[0] > 1 else u[0]
+        ei = e[i] if e.shape[0] > 1 else e[0]
+        diverged[i] = rk4_row(_derivative_row, _project_row, x[i], ui, ei, has_e, p, dt, n_steps, work[i])
+
+
+def derivative(state: np.ndarray, inputs: np.ndarray, params: Params, external: np.ndarray | None = None) -> np.ndarray:
     """State derivative of the tilting quadrotor (equations in the module docstring).
 
     Args:
@@ -408,44 +577,54 @@ def derivative(state: np.ndarray, inputs: np.ndarray, params: Params) -> np.ndar
         inputs: ``(w_1..w_4, w_α1..w_α4)``, shape ``(..., 8)``: signed squared spin speeds (rad²/s²) and tilt
             rates (rad/s).
         params: Vehicle parameters.
+        external: Optional external wrench ``(..., 6)``: a force in the WORLD frame (N) added to ``m p̈`` and
+            a torque in the BODY frame (N·m) added to ``I ω̇``; ``None`` for none.
 
     Returns:
         ẋ, shape ``(..., 22)``.
     """
-    state = np.asarray(state, dtype=float)
-    inputs = np.asarray(inputs, dtype=float)
-    batch = np.broadcast_shapes(state.shape[:-1], inputs.shape[:-1])
-    state = np.broadcast_to(state, batch + (STATE_SIZE,))
-    inputs = np.broadcast_to(inputs, batch + (INPUT_SIZE,))
-    w, w_alpha = inputs[..., :4], inputs[..., 4:]
-    R = rotation(state)
-    omega = body_rates(state)
-    alpha = tilt_angles(state)
+    return evaluate_compiled(_derivative_rows, state, inputs, external, params_vector(params), STATE_SIZE, INPUT_SIZE)
 
-    # Body wrench of the four propeller groups (thrust + thrust moments + drag torques).
-    F, tau = _wrench_columns(_spin_axes(alpha), params)
-    force_body = np.einsum("...ij,...j->...i", F, w)
-    torque_body = np.einsum("...ij,...j->...i", tau, w)
 
-    acc = -params.gravity * _E3 + np.einsum("...ij,...j->...i", R, force_body) / params.mass
-    I_diag = np.array([params.inertia_xx, params.inertia_yy, params.inertia_zz])
-    omega_dot = (torque_body - cross(omega, I_diag * omega)) / I_diag
-    R_dot = R @ hat(omega)
+def integrate_rows(
+    state: np.ndarray,
+    inputs: np.ndarray,
+    params: Params,
+    dt: float,
+    n_steps: int = 1,
+    external: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``n_steps`` compiled RK4 steps of ``dt``, each followed by :func:`project`, inputs and wrench held.
 
-    out = np.empty(batch + (STATE_SIZE,))
-    out[..., _P] = velocity(state)
-    out[..., _V] = acc
-    out[..., _R] = R_dot.reshape(batch + (9,))
-    out[..., _W] = omega_dot
-    out[..., _A] = effective_tilt_rates(alpha, w_alpha, params)
-    return out
+    Equals ``integrate(derivative, state, inputs, params, dt, n_steps, project)`` row by row (see
+    :func:`rwvtol_gym.integrators.integrate_compiled`, which also documents the divergence flag).
+
+    Args:
+        state: States ``(N, 22)`` or ``(22,)``.
+        inputs: Inputs ``(N, 8)`` or ``(8,)``.
+        params: Vehicle parameters.
+        dt: Step (s).
+        n_steps: Number of steps.
+        external: External wrench ``(N, 6)`` or ``(6,)`` as in :func:`derivative`, or ``None``.
+
+    Returns:
+        ``(state, diverged)``.
+    """
+    return integrate_compiled(
+        _integrate_serial, _integrate_parallel, state, inputs, params_vector(params), dt, n_steps, external
+    )
 
 
 def project(state: np.ndarray) -> np.ndarray:
-    """Re-orthonormalise R by SVD with the determinant fix (after each integrator step)."""
-    state = np.array(state, dtype=float)
-    state[..., _R] = project_to_so3(rotation(state)).reshape(state.shape[:-1] + (9,))
-    return state
+    """Re-orthonormalise R (nearest rotation: SVD with the determinant fix) after each integrator step.
+
+    Computed by the compiled :func:`~rwvtol_gym.vehicles._compiled.project_rotation` (the same matrix as
+    :func:`rwvtol_gym.spatial.project_to_so3`, by Newton–Schulz iteration near SO(3)), row by row.
+    """
+    s = np.array(state, dtype=float)
+    rows = np.ascontiguousarray(s.reshape(-1, STATE_SIZE))
+    _project_rows(rows)
+    return rows.reshape(s.shape)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -505,13 +684,12 @@ def tilted_hover_inputs(rotation_d: np.ndarray, params: Params) -> tuple[np.ndar
     x_hover = np.concatenate([np.zeros(4), SPIN_DIRECTIONS])
 
     def equations(x: np.ndarray, gravity_body: np.ndarray) -> np.ndarray:
-        F, tau = _wrench_columns(_spin_axes(x[:4]), params)
+        F, tau = _columns(x[:4], params)
         w = x[4:] * w_h
         return np.concatenate([F @ w / weight - gravity_body, tau @ w / torque_scale])
 
     def jacobian(x: np.ndarray, gravity_body: np.ndarray | None = None) -> np.ndarray:
-        F, tau = _wrench_columns(_spin_axes(x[:4]), params)
-        DF, Dtau = _wrench_columns(_spin_axes_derivative(x[:4]), params)
+        F, tau, DF, Dtau = allocation_matrices(x[:4], params)
         w = x[4:] * w_h
         top = np.hstack([DF * w / weight, F * w_h / weight])
         bottom = np.hstack([Dtau * w / torque_scale, tau * w_h / torque_scale])
@@ -568,8 +746,17 @@ def command_bounds(params: Params) -> tuple[np.ndarray, np.ndarray]:
     Returns:
         ``(low, high)``, each shape ``(8,)``: speeds in ``[ω_min, ω_max]``, tilt rates in ``±tilt_rate_limit``.
     """
+    low, high = _command_bounds(params)
+    return low.copy(), high.copy()
+
+
+@lru_cache(maxsize=64)
+def _command_bounds(params: Params) -> tuple[np.ndarray, np.ndarray]:
+    # Read-only and cached: command_to_inputs runs at every env step.
     low = np.concatenate([np.full(4, params.rotor_speed_min), np.full(4, -params.tilt_rate_limit)])
     high = np.concatenate([np.full(4, params.rotor_speed_max), np.full(4, params.tilt_rate_limit)])
+    low.setflags(write=False)
+    high.setflags(write=False)
     return low, high
 
 
@@ -585,9 +772,25 @@ def command_to_inputs(command: np.ndarray, params: Params) -> np.ndarray:
     Returns:
         Inputs ``(w, w_α)``, shape ``(..., 8)``.
     """
-    low, high = command_bounds(params)
-    c = np.clip(np.asarray(command, dtype=float), low, high)
-    return np.concatenate([SPIN_DIRECTIONS * c[..., :4] ** 2, c[..., 4:]], axis=-1)
+    c = np.asarray(command, dtype=np.float64)
+    if c.shape[-1:] != (INPUT_SIZE,):
+        raise ValueError(f"command must have {INPUT_SIZE} entries in its last axis, got shape {c.shape}")
+    low, high = _command_bounds(params)
+    inputs = np.empty(c.shape)
+    _command_to_inputs_rows(np.ascontiguousarray(c).reshape(-1, INPUT_SIZE), low, high, inputs.reshape(-1, INPUT_SIZE))
+    return inputs
+
+
+@row_kernel
+def _command_to_inputs_rows(command: np.ndarray, low: np.ndarray, high: np.ndarray, out: np.ndarray) -> None:
+    for i in range(command.shape[0]):
+        for j in range(INPUT_SIZE):
+            c = command[i, j]
+            if c < low[j]:  # as np.clip: NaN passes through
+                c = low[j]
+            elif c > high[j]:
+                c = high[j]
+            out[i, j] = _SPINS[j] * c**2 if j < 4 else c
 
 
 def inputs_to_command(inputs: np.ndarray, params: Params) -> np.ndarray:

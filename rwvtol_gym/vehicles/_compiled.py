@@ -1,0 +1,138 @@
+"""Compiled attitude helpers shared by the vehicle kernels (numba, one vehicle row at a time).
+
+The vehicle modules keep their equations in per-row kernels (see :mod:`rwvtol_gym.integrators`); what they
+share is attitude bookkeeping on a state row, the compiled counterparts of :mod:`rwvtol_gym.spatial` (which
+stays the numpy reference; tests/test_compiled.py checks each against it):
+
+- :func:`project_rotation`: the polar factor of ``M`` — the nearest rotation in the Frobenius norm, the same
+  matrix as :func:`rwvtol_gym.spatial.project_to_so3` (SVD with the determinant fix) — computed by Newton–Schulz
+  iteration when ``M`` is close to a rotation (always, after an integrator step) and by that SVD otherwise;
+- :func:`normalize_quaternion` and :func:`quaternion_to_rotation` (``spatial.normalize_quat``, ``quat_to_rot``);
+- :func:`kinematics`: the Python side of each vehicle's ``kinematics(state)`` rows (p, ṗ, R, ω).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from rwvtol_gym.integrators import row_kernel, row_loop
+
+#: Newton–Schulz is used when every entry of ``MᵀM − I`` is below this (then its spectral norm is below
+#: 0.75 < 1, where the iteration converges) and ``det M > 0`` (otherwise the polar factor is a reflection,
+#: and the SVD's determinant fix gives the rotation instead).
+NEWTON_SCHULZ_RADIUS = 0.25
+#: An iteration that starts within this of orthonormality ends at rounding level (the error squares).
+_CONVERGED = 1e-9
+_MAX_ITERATIONS = 30
+
+
+@row_kernel
+def project_rotation(x: np.ndarray, k: int) -> None:
+    """Replace the row-major 3×3 matrix ``M = x[k:k+9]`` by its nearest rotation, in place.
+
+    Newton–Schulz ``X ← X − ½ X (XᵀX − I)`` preserves the singular vectors of ``M`` and drives its singular
+    values to 1 quadratically, so it converges to ``U Vᵀ`` of ``M = U Σ Vᵀ``: for ``det M > 0`` that is
+    exactly what the SVD with the determinant fix returns (the fix is then the identity). One iteration
+    suffices after an RK4 step (``‖MᵀM − I‖ ≈ 1e-13``), against a LAPACK SVD that costs far more than the
+    step's four derivatives. Matrices far from a rotation, or with ``det M <= 0``, take the SVD.
+    """
+    a00, a01, a02 = x[k], x[k + 1], x[k + 2]
+    a10, a11, a12 = x[k + 3], x[k + 4], x[k + 5]
+    a20, a21, a22 = x[k + 6], x[k + 7], x[k + 8]
+    det = a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20) + a02 * (a10 * a21 - a11 * a20)
+    converged = False
+    if det > 0.0:
+        for _ in range(_MAX_ITERATIONS):
+            # G = XᵀX − I (symmetric), G[i][j] = Σ_r X[r][i] X[r][j].
+            g00 = a00 * a00 + a10 * a10 + a20 * a20 - 1.0
+            g11 = a01 * a01 + a11 * a11 + a21 * a21 - 1.0
+            g22 = a02 * a02 + a12 * a12 + a22 * a22 - 1.0
+            g01 = a00 * a01 + a10 * a11 + a20 * a21
+            g02 = a00 * a02 + a10 * a12 + a20 * a22
+            g12 = a01 * a02 + a11 * a12 + a21 * a22
+            delta = max(abs(g00), abs(g11), abs(g22), abs(g01), abs(g02), abs(g12))
+            if not delta < NEWTON_SCHULZ_RADIUS:
+                break  # too far from SO(3) (or NaN): the SVD below
+            # X ← X − ½ X G, row by row.
+            b00 = a00 - 0.5 * (a00 * g00 + a01 * g01 + a02 * g02)
+            b01 = a01 - 0.5 * (a00 * g01 + a01 * g11 + a02 * g12)
+            b02 = a02 - 0.5 * (a00 * g02 + a01 * g12 + a02 * g22)
+            b10 = a10 - 0.5 * (a10 * g00 + a11 * g01 + a12 * g02)
+            b11 = a11 - 0.5 * (a10 * g01 + a11 * g11 + a12 * g12)
+            b12 = a12 - 0.5 * (a10 * g02 + a11 * g12 + a12 * g22)
+            b20 = a20 - 0.5 * (a20 * g00 + a21 * g01 + a22 * g02)
+            b21 = a21 - 0.5 * (a20 * g01 + a21 * g11 + a22 * g12)
+            b22 = a22 - 0.5 * (a20 * g02 + a21 * g12 + a22 * g22)
+            a00, a01, a02, a10, a11, a12, a20, a21, a22 = b00, b01, b02, b10, b11, b12, b20, b21, b22
+            if delta < _CONVERGED:
+                converged = True
+                break
+    if converged:
+        x[k], x[k + 1], x[k + 2] = a00, a01, a02
+        x[k + 3], x[k + 4], x[k + 5] = a10, a11, a12
+        x[k + 6], x[k + 7], x[k + 8] = a20, a21, a22
+    else:
+        _project_rotation_svd(x, k)
+
+
+@row_loop
+def _project_rotation_svd(x: np.ndarray, k: int) -> None:
+    # Far from SO(3) or a reflection: R = U diag(1, 1, sign det(U Vᵀ)) Vᵀ, as spatial.project_to_so3.
+    M = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = x[k + 3 * i + j]
+    U, _, Vt = np.linalg.svd(M)
+    d = np.sign(np.linalg.det(U @ Vt))
+    if d == 0.0:
+        d = 1.0
+    for i in range(3):
+        U[i, 2] *= d
+    R = U @ Vt
+    for i in range(3):
+        for j in range(3):
+            x[k + 3 * i + j] = R[i, j]
+
+
+@row_kernel
+def normalize_quaternion(x: np.ndarray, k: int) -> None:
+    """Scale the quaternion ``x[k:k+4]`` to unit norm in place (as :func:`rwvtol_gym.spatial.normalize_quat`)."""
+    norm = math.sqrt(x[k] * x[k] + x[k + 1] * x[k + 1] + x[k + 2] * x[k + 2] + x[k + 3] * x[k + 3])
+    for j in range(4):
+        x[k + j] = x[k + j] / norm
+
+
+@row_kernel
+def quaternion_to_rotation(q0: float, q1: float, q2: float, q3: float) -> tuple[float, ...]:
+    """``R(q)`` of a unit quaternion, row-major (the expressions of :func:`rwvtol_gym.spatial.quat_to_rot`)."""
+    return (
+        q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3,
+        2.0 * (q1 * q2 - q0 * q3),
+        2.0 * (q0 * q2 + q1 * q3),
+        2.0 * (q1 * q2 + q0 * q3),
+        q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3,
+        2.0 * (q2 * q3 - q0 * q1),
+        2.0 * (q1 * q3 - q0 * q2),
+        2.0 * (q0 * q1 + q2 * q3),
+        q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3,
+    )
+
+
+#: Layout of :func:`kinematics` rows (every vehicle): world position, world velocity, R row-major, body rates.
+KINEMATICS_SIZE = 18
+
+
+def kinematics(kinematics_rows: Callable[[np.ndarray, np.ndarray], None], state: np.ndarray) -> np.ndarray:
+    """``(..., 18)`` rows ``(p, ṗ, R, ω)`` of ``state`` (``(..., n)``) through a vehicle's compiled loop."""
+    s = np.asarray(state, dtype=np.float64)
+    if s.ndim == 2 and s.flags.c_contiguous:  # the env's (N, n) batch: no reshaping
+        out = np.empty((s.shape[0], KINEMATICS_SIZE))
+        kinematics_rows(s, out)
+        return out
+    rows = np.ascontiguousarray(s.reshape(-1, s.shape[-1]))
+    out = np.empty((rows.shape[0], KINEMATICS_SIZE))
+    kinematics_rows(rows, out)
+    return out.reshape(s.shape[:-1] + (KINEMATICS_SIZE,))
