@@ -18,7 +18,14 @@ default:
 # Per-env budgets: the Hexacopter hovers after 1M steps; the tilted-pose TiltQuad task, the helicopter and the
 # tracking tasks need longer (measured: at 1M steps they hovered 15-30 cm off or left the flight volume).
 rwvtol/TiltQuad-Hover-v0:
-  n_timesteps: 3000000
+  # Holding a random tilted pose: with the defaults (3M steps) the agent froze its tilts 0.13 rad off the
+  # setpoint (25 % success); a wider net, smaller initial noise and attitude weight 1.0 reached 35 % at 4M
+  # steps and plateaued there (attitude 3.0 / position 2.0: 5 %). This entry produced the shipped agent.
+  n_timesteps: 4000000
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.0, activation_fn: tanh}
+  eval_freq: 500000
+  checkpoint_freq: 500000
+  env_kwargs: {reward_weights: {attitude: 1.0}}
 rwvtol/Helicopter-Hover-v0:
   n_timesteps: 3000000
 rwvtol/Hexacopter-Track-v0: &track
