@@ -12,7 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from rwvtol_gym.training import ALGOS, TrainConfig, load_hyperparams, train
+from rwvtol_gym.training import ALGOS, TrainConfig, load_hyperparams, train, write_evaluation
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -31,11 +31,20 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     p.add_argument("--params", default=None, help="airframe preset for the env (default: the env's)")
     p.add_argument("--threads", type=int, default=1, help="torch threads")
+    p.add_argument(
+        "--evaluate-only", action="store_true", help="only rewrite the evaluation.json of --out (no training)"
+    )
     return p.parse_args(argv)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    if args.evaluate_only:
+        if args.out is None:
+            raise SystemExit("--evaluate-only needs --out RUN_DIR")
+        write_evaluation(args.out, args.eval_episodes)
+        print(f"wrote {args.out / 'evaluation.json'}")
+        return 0
     hp_path = args.hyperparams or Path(__file__).parent / "agents" / "hyperparams" / f"{args.algo}.yml"
     hp = load_hyperparams(hp_path, args.env, args.algo)
     timesteps = args.timesteps if args.timesteps is not None else int(hp.get("n_timesteps", 100_000))

@@ -3,6 +3,7 @@
 Usage::
 
     python -m rwvtol_gym.benchmark --episodes 20 --out results [--update-readme README.md]
+    python -m rwvtol_gym.benchmark --robustness --episodes 10 --out results   (see rwvtol_gym.robustness)
 
 Writes ``OUT/benchmark.md`` (a generated table: never edit it by hand), ``OUT/benchmark.json`` (every
 episode's metrics) and plots ``OUT/benchmark_<vehicle>-<task>_errors.png`` (position and attitude error over
@@ -184,6 +185,11 @@ def update_readme(readme: Path, text: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if "--robustness" in argv:  # the disturbance conditions: rwvtol_gym.robustness takes the other options
+        from rwvtol_gym import robustness
+
+        return robustness.main([a for a in argv if a != "--robustness"])
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--episodes", type=int, default=20, help="episodes per env and policy")
     p.add_argument("--seed", type=int, default=0, help="first reset seed")

@@ -277,15 +277,27 @@ def train(cfg: TrainConfig) -> Path:
     venv.close()
     eval_env.close()
     if cfg.eval_episodes > 0:
-        from rwvtol_gym.evaluation import aggregate, evaluate, metrics_to_dicts
-
-        agent = load_agent(out)
-        seeds = list(range(10_000, 10_000 + cfg.eval_episodes))
-        metrics = evaluate(agent, cfg.env_id, seeds, env_kwargs=cfg.env_kwargs)
-        record = {"env_id": cfg.env_id, "seeds": seeds, "deterministic": True, "timesteps": int(model.num_timesteps)}
-        record |= {"aggregate": aggregate(metrics), "episodes": metrics_to_dicts(metrics)}
-        (out / "evaluation.json").write_text(json.dumps(record, indent=2))
+        write_evaluation(out, cfg.eval_episodes)
     return out
+
+
+def write_evaluation(run_dir: str | Path, episodes: int = 20) -> dict[str, Any]:
+    """Score a run's agent with the harness on seeds 10000.. and write ``evaluation.json`` (returned).
+
+    The env gets the run's ``env_kwargs`` (e.g. its disturbances), as in training.
+    """
+    from rwvtol_gym.evaluation import aggregate, evaluate, metrics_to_dicts
+
+    run_dir = Path(run_dir)
+    agent = load_agent(run_dir)
+    config = yaml.safe_load((run_dir / "config.yml").read_text())
+    seeds = list(range(10_000, 10_000 + episodes))
+    metrics = evaluate(agent, config["env_id"], seeds, env_kwargs=config.get("env_kwargs") or {})
+    record = {"env_id": config["env_id"], "seeds": seeds, "deterministic": True}
+    record |= {"timesteps": int(agent.model.num_timesteps), "env_kwargs": config.get("env_kwargs") or {}}
+    record |= {"aggregate": aggregate(metrics), "episodes": metrics_to_dicts(metrics)}
+    (run_dir / "evaluation.json").write_text(json.dumps(record, indent=2))
+    return record
 
 
 def save_run(model: Any, directory: Path, tag: str | None = None) -> None:

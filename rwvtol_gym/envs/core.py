@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from rwvtol_gym import spatial
+from rwvtol_gym.disturbances import DisturbanceProcess, Disturbances
 from rwvtol_gym.integrators import row_kernel, row_loop
 from rwvtol_gym.tasks import Reference, Setpoint, Trajectory
 
@@ -195,6 +196,8 @@ class RotorcraftSim:
         control_hz: Control (action) rate (Hz).
         physics_hz: RK4 rate (Hz); must be an integer multiple of ``control_hz``.
         reward_weights: Reward weights.
+        disturbances: Disturbance and mismatch options (:mod:`rwvtol_gym.disturbances`); ``None`` or all-off
+            options run the nominal code path.
     """
 
     def __init__(
@@ -206,6 +209,7 @@ class RotorcraftSim:
         control_hz: float,
         physics_hz: float,
         reward_weights: RewardWeights,
+        disturbances: Disturbances | None = None,
     ) -> None:
         if not (np.isfinite(control_hz) and control_hz > 0):
             raise ValueError(f"control_hz must be > 0, got {control_hz}")
@@ -266,6 +270,12 @@ class RotorcraftSim:
         )  # fmt: skip
         self._no_extras = np.zeros((n, 0))
         self._ref_cache: np.ndarray | None = None
+        # Disturbances: None keeps the nominal code path untouched (bit for bit).
+        self.disturbances = disturbances if disturbances is not None and disturbances.active else None
+        self.dist: DisturbanceProcess | None = None
+        if self.disturbances is not None:
+            trim_command = self.action_to_command(self.trim_action)
+            self.dist = DisturbanceProcess(self.disturbances, spec.name, params, n, self.control_dt, trim_command)
 
     @property
     def vehicle(self) -> ModuleType:
@@ -343,18 +353,30 @@ class RotorcraftSim:
         self.steps[rows] = 0
         self.prev_action[rows] = self.trim_action
         self._ref_cache = None  # new setpoint attitudes
+        if self.dist is not None:
+            # Drawn after the initial state, so the initial states are those of the nominal env.
+            rows = np.asarray(rows, dtype=np.int64)
+            self.dist.reset_rows(rows, rngs)
+            if self.dist.corrupts_observations:
+                kin = self.dist.noisy_kinematics(self.vehicle.kinematics(self.state), rows)
+                obs = _observe_rows(kin, self._extras(), self._reference_rows(), self._obs_high64)
+                self.dist.push_observation(obs, rows, reset=True)
 
     # ----------------------------------------------------------------------------------------------------------
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    def step(
+        self, action: np.ndarray, frozen: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """Advance every row by one control period.
 
         Args:
             action: Actions, shape ``(N, action_size)``; must be finite (clipped to [-1, 1]).
+            frozen: Optional bool mask of rows whose step the caller discards (a VectorEnv's NEXT_STEP
+                autoreset): their disturbance processes neither advance nor draw random numbers.
 
         Returns:
             ``(obs, reward, terminated, info)`` with batch-first arrays; ``info`` holds the reward terms,
             the tracking errors and ``termination_reason`` (an index into :data:`TERMINATION_REASONS`, −1
-            when not terminated).
+            when not terminated); with wind or gusts also ``wind`` (N, 3), the wind of this period (m/s).
 
         Raises:
             ValueError: If the action has the wrong shape or is not finite.
@@ -365,13 +387,24 @@ class RotorcraftSim:
         action, command, finite = _clip_actions(action, self._command_mid, self._command_scale)
         if not finite:
             raise ValueError("action must be finite (got NaN or inf)")
-        inputs = self.vehicle.command_to_inputs(command, self.params)
-        # Compiled RK4 sub-steps with the attitude projection; a row whose step is not finite keeps its last
-        # finite state (the projection cannot take NaN, and the final observation must stay finite) and
-        # terminates with "non_finite_state".
-        self.state, self._diverged = self.vehicle.integrate_rows(
-            self.state, inputs, self.params, self.physics_dt, self.substeps
-        )
+        dist = self.dist
+        if dist is None:
+            inputs = self.vehicle.command_to_inputs(command, self.params)
+            # Compiled RK4 sub-steps with the attitude projection; a row whose step is not finite keeps its
+            # last finite state (the projection cannot take NaN, and the final observation must stay finite)
+            # and terminates with "non_finite_state".
+            self.state, self._diverged = self.vehicle.integrate_rows(
+                self.state, inputs, self.params, self.physics_dt, self.substeps
+            )
+        else:
+            live = np.ones(self.num_envs, dtype=bool) if frozen is None else ~np.asarray(frozen, dtype=bool)
+            # The nominal params map commands to inputs (the flight software's model); the physics runs on
+            # each row's (possibly randomised) params.
+            inputs = self.vehicle.command_to_inputs(dist.command(command, live), self.params)
+            wind = dist.wind.copy()
+            external = dist.external(self.vehicle.kinematics(self.state), live)
+            self._integrate_disturbed(inputs, external)
+            dist.advance(live)
         self.steps += 1
         obs, out, reason = _step_rows(
             self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(), self.state,
@@ -380,10 +413,44 @@ class RotorcraftSim:
         self.prev_action = action
         info = dict(zip(_INFO_KEYS, out[1:], strict=True))
         info["termination_reason"] = reason
+        if dist is not None:
+            if dist.options.has_wind:
+                info["wind"] = wind
+            if dist.corrupts_observations:
+                rows = np.flatnonzero(live)
+                kin = dist.noisy_kinematics(self.vehicle.kinematics(self.state), rows)
+                noisy = _observe_rows(kin, self._extras(), self._reference_rows(), self._obs_high64)
+                dist.push_observation(noisy, rows, reset=False)
+                obs = dist.obs_out.copy()
         return obs, out[0], reason >= 0, info
 
+    def _integrate_disturbed(self, inputs: np.ndarray, external: np.ndarray | None) -> None:
+        """The RK4 sub-steps with an external wrench and, under randomisation, each row's own params."""
+        dist = self.dist
+        if not dist.options.has_randomisation:
+            self.state, self._diverged = self.vehicle.integrate_rows(
+                self.state, inputs, self.params, self.physics_dt, self.substeps, external
+            )
+            return
+        # One compiled call per row (its own parameter vector); rows are independent in the batched call
+        # too, so this equals it bit for bit and a VectorEnv row equals the single env.
+        state = np.empty_like(self.state)
+        diverged = np.empty(self.num_envs, dtype=bool)
+        for i in range(self.num_envs):
+            e = None if external is None else external[i : i + 1]
+            state[i : i + 1], diverged[i : i + 1] = self.vehicle.integrate_rows(
+                self.state[i : i + 1], inputs[i : i + 1], dist.true_params[i], self.physics_dt, self.substeps, e
+            )
+        self.state, self._diverged = state, diverged
+
     def observe(self, ref: Reference | None = None) -> np.ndarray:
-        """The observation of every row, float32, clipped into the declared bounds (never NaN)."""
+        """The observation of every row, float32, clipped into the declared bounds (never NaN).
+
+        With sensor noise or delay (and no explicit ``ref``) it is what the policy was last given: the
+        noisy, delayed observation recorded at the last reset or step of each row.
+        """
+        if ref is None and self.dist is not None and self.dist.corrupts_observations:
+            return self.dist.obs_out.copy()
         return _observe_rows(
             self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(ref), self._obs_high64
         )

@@ -116,6 +116,17 @@ class HexacopterEnv(RotorcraftEnv):
     reference, tilt beyond 80°, speed above 20 m/s or body rates above 30 rad/s. Truncation: 1000 steps
     (10 s) through ``register(max_episode_steps=...)``.
 
+    ## Disturbances
+    Off by default (all-off options run the nominal code, bit for bit). ``disturbances=`` takes a
+    :class:`rwvtol_gym.disturbances.Disturbances`, a dict of its fields, or a condition name (``"nominal"``,
+    ``"wind"``, ``"gusts"``, ``"mismatch"``, ``"noise"``, ``"lag"``): constant wind plus Dryden gusts acting
+    through a quadratic body drag −½ρ·C_dA·‖v − w‖(v − w) (C_dA 0.05 m² by default, assumed);
+    random force/torque impulses; per-episode randomisation of mass, inertia, thrust/drag coefficients and arm
+    length (``env.params`` stays nominal, the physics runs the randomised ones: ``true_params`` in the reset
+    info); Gaussian sensor noise and an observation delay; a first-order actuator lag on the physical command.
+    Everything is drawn from the episode's seed; with wind, ``info["wind"]`` is the wind vector (m/s). Models
+    and numbers: :mod:`rwvtol_gym.disturbances`.
+
     ## Arguments
     | Parameter      | Type               | Default    | Description                                   |
     |----------------|--------------------|------------|-----------------------------------------------|
@@ -125,6 +136,7 @@ class HexacopterEnv(RotorcraftEnv):
     | physics_hz     | float              | 1000       | RK4 rate (Hz), multiple of control_hz         |
     | reward_weights | RewardWeights/dict | defaults   | reward weights (see Rewards)                  |
     | render_mode    | str or None        | None       | "rgb_array" or "human"                        |
+    | disturbances   | see Disturbances   | None (off) | disturbance / mismatch options                |
 
     ## Version History
     * v0: Initial version.

@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from rwvtol_gym.disturbances import Disturbances, resolve
 from rwvtol_gym.envs.core import TERMINATION_REASONS, RewardWeights, RotorcraftSim, Task, VehicleSpec
 from rwvtol_gym.envs.render import Renderer
 
@@ -42,6 +43,11 @@ def resolve_weights(reward_weights: RewardWeights | dict | None) -> RewardWeight
     return RewardWeights(**reward_weights)
 
 
+def resolve_disturbances(disturbances: Disturbances | dict | str | None) -> Disturbances:
+    """Disturbance options from a :class:`Disturbances`, a dict of its fields, a condition name or ``None``."""
+    return resolve(disturbances)
+
+
 class RotorcraftEnv(gym.Env):
     """Base class of the vehicle envs; the subclasses' docstrings document each vehicle and task.
 
@@ -61,6 +67,7 @@ class RotorcraftEnv(gym.Env):
         physics_hz: float = 1000.0,
         reward_weights: RewardWeights | dict | None = None,
         render_mode: str | None = None,
+        disturbances: Disturbances | dict | str | None = None,
     ) -> None:
         if task not in self.task_factories:
             raise ValueError(f"task must be one of {sorted(self.task_factories)}, got {task!r}")
@@ -69,8 +76,16 @@ class RotorcraftEnv(gym.Env):
         spec = self.vehicle_spec
         self.params = resolve_params(spec, params)
         self.task: Task = self.task_factories[task](self.params)
+        self.disturbances = resolve_disturbances(disturbances)
         self.sim = RotorcraftSim(
-            spec, self.task, self.params, 1, control_hz, physics_hz, resolve_weights(reward_weights)
+            spec,
+            self.task,
+            self.params,
+            1,
+            control_hz,
+            physics_hz,
+            resolve_weights(reward_weights),
+            self.disturbances,
         )
         self.render_mode = render_mode
         self.control_dt = self.sim.control_dt
@@ -128,7 +143,7 @@ class RotorcraftEnv(gym.Env):
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
         obs, reward, terminated, info = self.sim.step(a[None])
         reason = int(info["termination_reason"][0])
-        out = {k: float(v[0]) for k, v in info.items() if k != "termination_reason"}
+        out = {k: float(v[0]) if v.ndim == 1 else v[0].copy() for k, v in info.items() if k != "termination_reason"}
         out["termination_reason"] = TERMINATION_REASONS[reason] if reason >= 0 else None
         out["time"] = self.time
         if self.render_mode == "human":
@@ -136,7 +151,14 @@ class RotorcraftEnv(gym.Env):
         return obs[0], float(reward[0]), bool(terminated[0]), False, out
 
     def _get_reset_info(self) -> dict:
-        return {"time": 0.0, "state": self.state}
+        info = {"time": 0.0, "state": self.state}
+        dist = self.sim.dist
+        if dist is not None:
+            if dist.options.has_wind:
+                info["wind"] = dist.wind[0].copy()
+            if dist.options.has_randomisation:
+                info["true_params"] = dist.true_params[0]
+        return info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

@@ -18,7 +18,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from rwvtol_gym.envs.core import TERMINATION_REASONS, RotorcraftSim
-from rwvtol_gym.envs.rotorcraft_env import RotorcraftEnv, resolve_params, resolve_weights
+from rwvtol_gym.envs.rotorcraft_env import RotorcraftEnv, resolve_disturbances, resolve_params, resolve_weights
 
 
 class RotorcraftVectorEnv(VectorEnv):
@@ -32,7 +32,7 @@ class RotorcraftVectorEnv(VectorEnv):
             returns the reset observation with zero reward) or ``AutoresetMode.SAME_STEP`` (reset at once;
             the final observation is in ``info["final_obs"]``, as SB3 expects).
         **kwargs: The single env's arguments (``task``, ``params``, ``control_hz``, ``physics_hz``,
-            ``reward_weights``).
+            ``reward_weights``, ``disturbances``).
     """
 
     def __init__(
@@ -47,6 +47,7 @@ class RotorcraftVectorEnv(VectorEnv):
         physics_hz: float = 1000.0,
         reward_weights: Any = None,
         render_mode: str | None = None,
+        disturbances: Any = None,
     ) -> None:
         mode = AutoresetMode(autoreset_mode)
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
@@ -58,8 +59,16 @@ class RotorcraftVectorEnv(VectorEnv):
         spec = env_class.vehicle_spec
         self.params = resolve_params(spec, params)
         self.task = env_class.task_factories[task](self.params)
+        self.disturbances = resolve_disturbances(disturbances)
         self.sim = RotorcraftSim(
-            spec, self.task, self.params, num_envs, control_hz, physics_hz, resolve_weights(reward_weights)
+            spec,
+            self.task,
+            self.params,
+            num_envs,
+            control_hz,
+            physics_hz,
+            resolve_weights(reward_weights),
+            self.disturbances,
         )
         self.num_envs = int(num_envs)
         self.metadata = {"autoreset_mode": mode, "render_modes": []}
@@ -114,7 +123,11 @@ class RotorcraftVectorEnv(VectorEnv):
         if resetting.size:  # NEXT_STEP: these rows ended last step; they reset now instead of stepping
             sim.reset_rows(resetting, [self._rngs[i] for i in resetting], None)
             saved = (sim.state[resetting].copy(), sim.prev_action[resetting].copy())
-        obs, reward, terminated, info = sim.step(actions)
+        frozen = None
+        if resetting.size:
+            frozen = np.zeros(self.num_envs, dtype=bool)
+            frozen[resetting] = True
+        obs, reward, terminated, info = sim.step(actions, frozen)
         if self.max_episode_steps is None:
             truncated = np.zeros(self.num_envs, dtype=bool)
         else:
