@@ -1,5 +1,6 @@
 # Two commands do all the set-up on a fresh machine:
-#   make demo   create .venv, install, reproduce the report and benchmark agents vs baselines
+#   make demo   create .venv, install, reproduce the report, benchmark agents vs baselines (nominal and
+#               under disturbances); figures and tables in results/
 #   make test   create .venv, install, run the test suite
 PYTHON ?= python3
 VENV ?= .venv
@@ -8,7 +9,7 @@ BIN := $(VENV)/bin
 TORCH_SPEC ?= torch==2.13.0
 OUT ?= results
 
-.PHONY: venv demo test lint report benchmark clean
+.PHONY: venv demo test lint clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,6 +23,7 @@ venv: $(BIN)/.installed
 demo: venv
 	$(BIN)/python -m baselines.report --out $(OUT)/report
 	$(BIN)/python -m rwvtol_gym.benchmark --out $(OUT) --episodes 10
+	$(BIN)/python -m rwvtol_gym.robustness --out $(OUT) --episodes 5
 
 test: venv
 	$(BIN)/python -m pytest -q

@@ -38,7 +38,6 @@ from rwvtol_gym.evaluation import (
 )
 
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
-README_START, README_END = "<!-- benchmark:start -->", "<!-- benchmark:end -->"
 
 
 @dataclass(frozen=True)
@@ -174,14 +173,15 @@ def plot(results: list[dict[str, Any]], out: Path) -> list[Path]:
     return paths
 
 
-def update_readme(readme: Path, text: str) -> None:
-    """Replace the README's generated benchmark section with ``text``."""
+def update_readme(readme: Path, text: str, section: str = "benchmark") -> None:
+    """Replace the README's generated section (between ``<!-- SECTION:start -->`` and ``:end``) with ``text``."""
+    start, end = f"<!-- {section}:start -->", f"<!-- {section}:end -->"
     src = readme.read_text()
-    if README_START not in src or README_END not in src:
-        raise ValueError(f"{readme} has no {README_START} … {README_END} section")
-    head, rest = src.split(README_START, 1)
-    _, tail = rest.split(README_END, 1)
-    readme.write_text(f"{head}{README_START}\n{text}{README_END}{tail}")
+    if start not in src or end not in src:
+        raise ValueError(f"{readme} has no {start} … {end} section")
+    head, rest = src.split(start, 1)
+    _, tail = rest.split(end, 1)
+    readme.write_text(f"{head}{start}\n{text}{end}{tail}")
 
 
 def main(argv: list[str] | None = None) -> int:

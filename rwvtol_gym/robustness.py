@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from rwvtol_gym.benchmark import AGENTS_DIR, _fmt, policies_for
+from rwvtol_gym.benchmark import AGENTS_DIR, _fmt, policies_for, update_readme
 from rwvtol_gym.disturbances import CONDITIONS
 from rwvtol_gym.evaluation import SUCCESS_ATTITUDE, SUCCESS_POSITION, WORST_FRACTION, aggregate, evaluate
 
@@ -126,6 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--condition", action="append", default=None, help=f"condition (default: all of {list(CONDITIONS)})")
     p.add_argument("--out", type=Path, default=Path("results"), help="output directory")
     p.add_argument("--agents", type=Path, default=AGENTS_DIR, help="directory of shipped agents")
+    p.add_argument("--update-readme", type=Path, default=None, help="README whose robustness section to rewrite")
     args = p.parse_args(argv)
     if args.episodes < 1:
         p.error("--episodes must be >= 1")
@@ -139,6 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "robustness.md").write_text(text)
     (args.out / "robustness.json").write_text(json.dumps(results, indent=1))
     plot(results, args.out / "robustness.png")
+    if args.update_readme is not None:
+        update_readme(args.update_readme, text, section="robustness")
     print(text)
     return 0
 
