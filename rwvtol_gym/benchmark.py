@@ -131,9 +131,9 @@ def table(results: list[dict[str, Any]], episodes: int, seed: int) -> str:
 
 def plot(results: list[dict[str, Any]], out: Path) -> list[Path]:
     """Error-over-time plots per env (same seed for every policy) and a bar chart of the main metrics."""
-    from rwvtol_gym.plotting import _pyplot
+    from rwvtol_gym.plotting import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     paths = []
     by_env: dict[str, list[dict[str, Any]]] = {}
     for r in results:

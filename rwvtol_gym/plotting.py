@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib's pyplot on the non-interactive Agg backend (imported lazily: figures only)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -37,7 +38,7 @@ def plot_timeseries(
         logy: Logarithmic y axis (for errors).
         caption: Optional note printed under the axes (e.g. where the run departs from the report).
     """
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.8))
     for label, y in series.items():
         style = "--" if label.lower().startswith("ref") else "-"
@@ -81,7 +82,7 @@ def plot_trajectory_3d(
         axis_length: Triad length (m); default 10 % of the path's extent.
         frames: Explicit sample indices for the triads.
     """
-    plt = _pyplot()
+    plt = pyplot()
     fig = plt.figure(figsize=(6, 5.5))
     ax = fig.add_subplot(projection="3d")
     ax.plot(*positions.T, "b-", lw=1.2, label="vehicle")

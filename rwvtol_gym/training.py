@@ -329,9 +329,9 @@ def plot_learning_curve(out: Path) -> Path | None:
     ]
     if not pts:
         return None
-    from rwvtol_gym.plotting import _pyplot
+    from rwvtol_gym.plotting import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 3.5))
     x, y = zip(*pts, strict=True)
     ax.plot(x, y)

@@ -33,9 +33,9 @@ class RewardWeights:
     The tracking term is ``exp(−cost)`` with
     ``cost = position·‖e_p‖ + attitude·θ + velocity·‖e_v‖ + rates·‖ω − ω_d‖`` (θ the geodesic attitude
     error), bounded in (0, 1] so that staying alive is always worth more than crashing. The cost is linear in
-    the error norms, not quadratic: a quadratic cost is flat near the target (exp(−0.1²) = 0.99), which left
-    agents hovering a decimetre off. The effort and smoothness terms are small penalties on the action; a
-    termination costs ``termination``.
+    the error norms, not quadratic: a quadratic cost is flat near the target (exp(−0.1²) = 0.99 against
+    exp(−0.1) = 0.90), so it hardly rewards the last decimetre. The effort and smoothness terms are small
+    penalties on the action; a termination costs ``termination``.
     """
 
     position: float = 1.0  # 1/m
@@ -167,7 +167,8 @@ def get_spec(name: str) -> VehicleSpec:
 
 
 # Observation blocks common to all vehicles: name -> (size, half-width bound of the Box).
-def _base_blocks(limits: Limits) -> list[tuple[str, int, float]]:
+def _base_blocks(limits: Limits) -> tuple[list[tuple[str, int, float]], list[tuple[str, int, float]]]:
+    """The observation blocks before and after the vehicle's extras: (name, size, half-width of the Box)."""
     big = 1e3
     return [
         ("position_error", 3, limits.position_error * 2.0),
