@@ -126,6 +126,25 @@ def _policy_kwargs(raw: dict[str, Any] | None) -> dict[str, Any]:
     return kwargs
 
 
+def learning_rate(value: float | str) -> Any:
+    """A learning rate from the YAML: a number, or ``"linear_X"`` for X decaying linearly to 0 over training.
+
+    Raises:
+        ValueError: For a string of another form, naming it.
+    """
+    if isinstance(value, str):
+        prefix = "linear_"
+        try:
+            if not value.startswith(prefix):
+                raise ValueError
+            initial = float(value[len(prefix) :])
+        except ValueError:
+            raise ValueError(f"learning_rate must be a number or 'linear_<number>', got {value!r}") from None
+        # SB3 calls the schedule with the remaining progress, 1 at the start and 0 at the end.
+        return lambda progress_remaining: progress_remaining * initial
+    return float(value)
+
+
 def _atomic_save(save_fn: Any, path: Path) -> None:
     """Write through ``save_fn(tmp_path)`` then rename, so a crash never leaves a half-written file."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -210,6 +229,7 @@ def train(cfg: TrainConfig) -> Path:
         model = Algo.load(str(resume_from[0]), env=venv, device="cpu")
     else:
         kwargs = {k: v for k, v in hp.items() if k != "policy_kwargs"}
+        kwargs["learning_rate"] = learning_rate(hp.get("learning_rate", 3e-4))
         if action_noise is not None:
             sigma = float(action_noise.get("sigma", 0.1))
             n_act = venv.action_space.shape[0]

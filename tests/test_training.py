@@ -74,3 +74,13 @@ def test_missing_or_corrupt_agent_files_are_named(tmp_path):
     (tmp_path / "config.yml").write_text(yaml.safe_dump({"algo": "ppo", "normalize": False}))
     with pytest.raises(ValueError, match="model.zip"):
         load_agent(tmp_path)
+
+
+def test_learning_rate_schedules_from_yaml():
+    from rwvtol_gym.training import learning_rate
+
+    schedule = learning_rate("linear_3e-4")
+    assert schedule(1.0) == pytest.approx(3e-4) and schedule(0.25) == pytest.approx(7.5e-5)
+    assert learning_rate(1e-3) == 1e-3
+    with pytest.raises(ValueError, match="cosine_1"):
+        learning_rate("cosine_1")
