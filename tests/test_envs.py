@@ -255,3 +255,22 @@ def test_sb3_vec_env_adapter_trains_a_few_steps():
     model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, seed=0, device="cpu")
     model.learn(total_timesteps=128)
     assert model.num_timesteps >= 128
+
+
+def test_sb3_adapter_crash_on_the_last_step_is_not_a_truncation():
+    # A step that both terminates and reaches the time limit is a termination (Gymnasium's rule): flagging it
+    # as truncated would make SB3 bootstrap the value of a crash.
+    from rwvtol_gym.envs.sb3 import make_sb3_vec_env
+
+    venv = make_sb3_vec_env("rwvtol/Hexacopter-Hover-v0", n_envs=2, seed=0, max_episode_steps=1)
+    venv.reset()
+    far = venv.venv.sim.state.copy()
+    far[0, :3] = (4.99, 0.0, 0.0)  # drifts past the 5 m bound in one step
+    far[0, 3:6] = (5.0, 0.0, 0.0)
+    venv.venv.sim.state[:] = far
+    venv.step_async(np.zeros((2, 6), dtype=np.float32))
+    _, _, done, infos = venv.step_wait()
+    assert done.all()
+    assert infos[0]["termination_reason"] == "out_of_bounds"
+    assert infos[0]["TimeLimit.truncated"] is False  # crashed on the last step
+    assert infos[1]["TimeLimit.truncated"] is True  # only the time limit

@@ -72,7 +72,9 @@ class RotorcraftSB3VecEnv(VecEnv):
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for i in np.flatnonzero(done):
             infos[i]["terminal_observation"] = info["final_obs"][i]
-            infos[i]["TimeLimit.truncated"] = bool(truncated[i])
+            # Gymnasium's rule: a termination wins over the time limit on the same step, so SB3 does not
+            # bootstrap the value of a crash that happened on the last step.
+            infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
             if info["_termination_reason"][i]:
                 infos[i]["termination_reason"] = info["termination_reason"][i]
         return obs, reward.astype(np.float32), done, infos
