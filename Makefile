@@ -15,7 +15,7 @@ $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --upgrade pip >/dev/null
 	$(BIN)/pip install "$(TORCH_SPEC)" || $(BIN)/pip install "torch>=2.2"
-	$(BIN)/pip install -e ".[train,dev]"
+	$(BIN)/pip install -e ".[train,dev,ray]"
 	touch $@
 
 venv: $(BIN)/.installed

@@ -2,8 +2,8 @@
 """Train a Stable-Baselines3 agent on an rwvtol env (a thin command line over rwvtol_gym.training).
 
 Example:
-    python train.py --algo ppo --env rwvtol/Hexacopter-Hover-v0 --timesteps 500000 \
-        --out agents/ppo/rwvtol/Hexacopter-Hover-v0
+    python train.py --algo ppo --env rwvtol/Hexacopter-Hover-v1 --timesteps 500000 \
+        --out agents/ppo/rwvtol/Hexacopter-Hover-v1
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from rwvtol_gym.training import ALGOS, TrainConfig, load_hyperparams, train, wri
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--algo", required=True, choices=ALGOS, help="SB3 algorithm")
-    p.add_argument("--env", required=True, help="registered env id, e.g. rwvtol/Hexacopter-Hover-v0")
+    p.add_argument("--env", required=True, help="registered env id, e.g. rwvtol/Hexacopter-Hover-v1")
     p.add_argument("--timesteps", type=int, default=None, help="total env steps (default: n_timesteps of the YAML)")
     p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--n-envs", type=int, default=None, help="vehicles in the batched env (default: YAML n_envs)")
@@ -38,7 +38,21 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; a bad input or missing file is one line on stderr (exit 2), Ctrl-C exits 130."""
     args = parse_args(argv)
+    try:
+        return run(args)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"train.py: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:
+        # train() saved a checkpoint and says where; a second Ctrl-C (no checkpoint) has no message
+        print(f"train.py: {exc or 'interrupted'}", file=sys.stderr)
+        return 130
+
+
+def run(args: argparse.Namespace) -> int:
+    """Train (or only evaluate) as ``args`` say."""
     if args.evaluate_only:
         if args.out is None:
             raise SystemExit("--evaluate-only needs --out RUN_DIR")

@@ -16,7 +16,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from baselines.base import BaselinePolicy
+from baselines.base import BaselinePolicy, _vehicle_name
 
 
 def baseline_class(vehicle: str) -> type[BaselinePolicy]:
@@ -38,4 +38,7 @@ def baseline_class(vehicle: str) -> type[BaselinePolicy]:
 
 def make_baseline(env: gym.Env, **kwargs: Any) -> BaselinePolicy:
     """The report's controller for ``env``'s vehicle, reading the env's parameters and observation layout."""
-    return baseline_class(env.unwrapped.vehicle_spec.name).from_env(env, **kwargs)
+    name = _vehicle_name(env.unwrapped)
+    if name is None:
+        raise ValueError(f"make_baseline needs an rwvtol env (single or vector), got {type(env.unwrapped).__name__}")
+    return baseline_class(name).from_env(env, **kwargs)

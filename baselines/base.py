@@ -20,11 +20,20 @@ class BaselinePolicy:
         env: The environment (wrappers are looked through) whose observations the policy will receive.
     """
 
+    #: The vehicle (``VehicleSpec.name``) whose envs the controller flies; each subclass sets it.
+    vehicle: str = ""
+
     def __init__(self, env: gym.Env) -> None:
         self.env = env.unwrapped
+        name = _vehicle_name(self.env)
+        # Checked here, not later: another vehicle's Params would fail deep in the gain design
+        # (e.g. "'Params' object has no attribute 'hover_w'").
+        if self.vehicle and name is not None and name != self.vehicle:
+            raise ValueError(f"{type(self).__name__} is the {self.vehicle} controller; env is a {name} env")
         self.params = self.env.params
         self.control_dt: float = self.env.control_dt
         self._ctrl_state: Any = None
+        self.observation_size = _observation_size(self.env)
 
     @classmethod
     def from_env(cls, env: gym.Env, **kwargs: Any) -> BaselinePolicy:
@@ -55,19 +64,61 @@ class BaselinePolicy:
 
         Returns:
             ``(action, None)`` with the action in ``[-1, 1]`` and the observation's batch shape.
+
+        Raises:
+            ValueError: For an observation that is not real, not finite, or not of the env's width, or an
+                ``episode_start`` that is not one flag per observation. The controller's state is untouched.
         """
-        obs = np.asarray(observation, dtype=float)
-        single = obs.ndim == 1
-        batch = obs.reshape(1, -1) if single else obs
+        batch, single, starts = self._check_inputs(observation, episode_start)
         n = batch.shape[0]
         if self._ctrl_state is None or self._batch_size() != n:
             self.reset_state(n)
-        elif episode_start is not None and np.any(episode_start):
-            self.reset_state(n, np.asarray(episode_start, dtype=bool).reshape(n))
+        elif starts is not None and np.any(starts):
+            self.reset_state(n, starts)
         command = self.control(self.env.decode_observation(batch))
         action = self.env.command_to_action(command).astype(np.float32)
         return (action[0] if single else action), None
 
+    def _check_inputs(self, observation: Any, episode_start: Any) -> tuple[np.ndarray, bool, np.ndarray | None]:
+        """``predict``'s inputs validated: the ``(N, obs_dim)`` batch, whether it was one observation, the flags."""
+        try:
+            obs = np.asarray(observation)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"observation must be an array of real numbers, got {observation!r}") from exc
+        if obs.dtype.kind not in "iuf":
+            raise ValueError(f"observation must be an array of real numbers, got dtype {obs.dtype}")
+        width = self.observation_size
+        expected = "(obs_dim,) or (N, obs_dim)" if width is None else f"({width},) or (N, {width})"
+        # Never reshape: a batch of another env's observations would be re-cut into wrong ones.
+        if obs.ndim not in (1, 2) or (width is not None and obs.shape[-1] != width) or obs.shape[-1] == 0:
+            raise ValueError(f"observation must have shape {expected}, got {obs.shape}")
+        if not np.all(np.isfinite(obs)):
+            raise ValueError("observation must be finite (got NaN or inf); the controller state is unchanged")
+        single = obs.ndim == 1
+        batch = obs.astype(float).reshape(1, -1) if single else obs.astype(float)
+        if episode_start is None:
+            return batch, single, None
+        starts = np.asarray(episode_start)
+        if starts.dtype.kind not in "biuf" or starts.size != batch.shape[0]:
+            raise ValueError(
+                f"episode_start must be {batch.shape[0]} boolean flag(s), one per observation, got {episode_start!r}"
+            )
+        return batch, single, starts.astype(bool).reshape(batch.shape[0])
+
     def _batch_size(self) -> int:
         s = self._ctrl_state
         return -1 if s is None else int(np.shape(s)[0])
+
+
+def _vehicle_name(env: Any) -> str | None:
+    """The vehicle of an rwvtol env (single or vector), or ``None`` for an env that does not say."""
+    spec = getattr(getattr(env, "sim", None), "spec", None) or getattr(env, "vehicle_spec", None)
+    return getattr(spec, "name", None)
+
+
+def _observation_size(env: Any) -> int | None:
+    """The observation width of an env from its public layout, or ``None`` for an env without one."""
+    layout = getattr(env, "observation_layout", None)
+    if layout:
+        return max(s.stop for s in layout.values())
+    return None

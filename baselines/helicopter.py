@@ -1,6 +1,6 @@
 """The report's helicopter controller (§4.2): decoupled linear state feedback through the mixer inverse.
 
-Control law (report §4.2, PHYSICS.md §1 Baseline), written in the project's z-up/FLU frame::
+Control law (report §4.2, docs/physics.md §1 Baseline), written in the project's z-up/FLU frame::
 
     Γ2 = Γ2* − K1·[x, v_x, θ − θ*, ω2]        longitudinal
     Γ1 = Γ1* − K2·[y, v_y, φ − φ*, ω1]        lateral
@@ -20,7 +20,7 @@ Gains:
   ``K_zup = s_u · K_ned · S`` (``S``, ``s_u`` the state and input signs of
   :data:`rwvtol_gym.vehicles.helicopter.NED_CHANNEL_SIGNS`). Altitude: the report's table writes
   ``v̇_z = … + (T − m g)/m`` with z down, which is inconsistent (thrust up must decrease a down-pointing z);
-  PHYSICS.md §1 shows K3 = (−0.0236, −1.35) stabilises only in the NED reading ``v̇_z = −(Q/m)v_z −
+  docs/physics.md §1 shows K3 = (−0.0236, −1.35) stabilises only in the NED reading ``v̇_z = −(Q/m)v_z −
   (T − m g)/m``, ``T = m g − K3·[z, v_z]`` (poles −0.4356, −0.0120). In z-up that law is
   ``T = m g − K3'·[z, v_z]`` with ``K3' = −K3 = (0.0236, 1.35)``: the flip is explicit in
   :func:`report_gains`. K4 = (0.02, 0.3) as printed (the author's file multiplies it by 20).
@@ -238,6 +238,8 @@ class HelicopterStateFeedback(BaselinePolicy):
         gains: Channel gains (z-up); default :func:`default_gains` of the env's parameters.
     """
 
+    vehicle = "Helicopter"
+
     def __init__(self, env: Any, gains: HelicopterGains | None = None) -> None:
         super().__init__(env)
         self.gains = gains if gains is not None else default_gains(self.params)
@@ -366,7 +368,7 @@ def reproduce_report(out_dir: str | Path) -> dict[str, float]:
     pos = np.stack([lin["longitudinal"][:, 0], lin["lateral"][:, 0], lin["altitude"][:, 0]], axis=-1)
     eul = np.stack([lin["lateral"][:, 2], lin["longitudinal"][:, 2], lin["yaw"][:, 0]], axis=-1)
     note = (
-        "Corrected linear model (PHYSICS.md §1): drag on v_z (report: on z), NED-consistent thrust sign "
+        "Corrected linear model (docs/physics.md §1): drag on v_z (report: on z), NED-consistent thrust sign "
         "with K3 read in NED, K4 = (0.02, 0.3) as printed, pitch uses J_yy. Plotted in the z-up frame: "
         "y, z, theta, psi are the negatives of the report's NED curves."
     )

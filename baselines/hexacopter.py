@@ -1,6 +1,6 @@
 """The report's hexacopter controller (§4.1): static feedback linearisation of height, PD on Euler angles.
 
-Control law (PHYSICS.md §2, "Baseline"), with ``η = (φ, θ, ψ)`` the ZYX Euler angles of ``R`` and
+Control law (docs/physics.md §2, "Baseline"), with ``η = (φ, θ, ψ)`` the ZYX Euler angles of ``R`` and
 ``η̇ = W(η)·ν``::
 
     T = m·(z̈_d + Kp_z·(z_d − z) + Kd_z·(ż_d − ż) + g) / R33          R33 = cos φ cos θ
@@ -23,7 +23,7 @@ for an unreachable yaw torque). Unsaturated, both are exactly ``A⁺·(T, τ)``.
 Gains. :func:`report_gains` are the report's numbers (for the ``report`` preset). :func:`design_gains`
 transplants the report's closed loop to any airframe by pole placement (``scipy.signal.place_poles``): the
 same height poles, and per attitude axis the report's normalised poles placed on ``I_ii·η̈ = τ``, which gives
-``Kp = Kd = (0.01/8.8e−3)·I_ii = 1.136·I_ii`` (PHYSICS.md §2; the report's 0.01 on the Firefly is slow and
+``Kp = Kd = (0.01/8.8e−3)·I_ii = 1.136·I_ii`` (docs/physics.md §2; the report's 0.01 on the Firefly is slow and
 oscillatory). :func:`hover_gains` designs faster loops from documented bandwidths for the Hover task.
 
 Outer position loop (an ADDITION to the report's controller, which regulates only z and attitude, so x and y
@@ -419,6 +419,8 @@ class HexacopterFeedbackLinearization(BaselinePolicy):
     when the env has it (the hexacopter envs map the actions to an idle-to-maximum speed range).
     """
 
+    vehicle = "Hexacopter"
+
     def __init__(self, env: Any, position_loop: bool = True, gains: Gains | None = None) -> None:
         super().__init__(env)
         self.position_loop = bool(position_loop)
@@ -524,7 +526,7 @@ def reproduce_report(out_dir: str | Path) -> dict[str, Any]:
     ref = REPORT_TRAJECTORY(traj.t)
     e_z = ref.position[:, 2] - pos[:, 2]
     dep = ("Departures from the report: corrected torque coefficients (√3/2·k·l, k·l with ½) and gyroscopic "
-           "signs (PHYSICS.md §2); z_d = cos t really applied (the author's Simulink had z_d ≡ 0); RK4 with "
+           "signs (docs/physics.md §2); z_d = cos t really applied (the author's Simulink had z_d ≡ 0); RK4 with "
            "1 ms zero-order hold instead of Simulink's 1e−4 s fixed step.")  # fmt: skip
     figs = {
         "fig4_1_z": plotting.plot_timeseries(

@@ -1,7 +1,7 @@
 """Dynamic feedback linearisation (DFL) of the tilting-propeller quadrotor (report §4.3; Ryll et al. 2012).
 
 The model ``(p̈; ω̇) = f + J(α)·w`` has no ``w_α`` in it (rank J ≤ 4 < 6), so the inversion is done one
-derivative higher, where the tilt rates appear (PHYSICS.md §3, "Baseline")::
+derivative higher, where the tilt rates appear (docs/physics.md §3, "Baseline")::
 
     p̈ = −g e3 + R F(α) w / m,          ω̇ = I⁻¹(τ(α) w − ω×Iω)
     (p⃛; ω̈) = A(x, w)·(ẇ; w_α) + b(x, w)
@@ -21,7 +21,7 @@ Column scaling: ``ẇ`` is in rad²/s³ and ``w_α`` in rad/s; in physical units
 (7e−6 for the realistic preset) while the w_α columns are ~k_f w/m (2.5), so cond(A) reaches 5e6 and the
 minimum-norm A⁺ spends nearly everything on tilting (peak tilt 0.55 rad on the report task). The
 pseudo-inverse is therefore taken of ``A·D`` with ``D = diag(w_h·1₄, 1₄)`` (ẇ in units of the hover w_h
-per second): both column groups become O(g/4) and the peak tilt drops to about 0.24 rad (PHYSICS.md §3).
+per second): both column groups become O(g/4) and the peak tilt drops to about 0.24 rad (docs/physics.md §3).
 
 Gains: K_p = (7.5, 25.75, 15) (poles −0.718, −3.39 ± 3.06j). The report prints K_ω = (3, 3, 10), which fails
 Routh's condition K1·K2 > K3 for s³ + 3s² + 3s + 10 (poles 0.040 ± 1.80j, unstable); its author's code
@@ -52,11 +52,12 @@ adds an O(dt) tracking error. Measured over t ∈ [20, 30] s of the report task,
     50 ms         1.2e−3 / 1.8e−3        1.8e−3 / 9.9e−3       diverges
     ============  =====================  =====================  ======================
 
-PHYSICS.md §3 quotes 1 ms → 3.7e−5 m / 3.0e−4 rad, 10 ms → 3.8e−4 / 2.9e−3, 20 ms → 7.4e−4 / 5.2e−3,
-50 ms → 1.7e−3 / 1.0e−2: the middle column, i.e. those figures were taken with the unscaled pseudo-inverse
-and a mean (or first-order) hold of w. :func:`simulate_continuous` instead integrates ``(x, w)`` together
-with RK4 (the law evaluated at every RK4 stage), the report's Simulink set-up, where the errors decay to
-2.5e−11 m / 2e−8 rad by 30 s at 1 ms (PHYSICS.md; measured 2.64e−11 m / 2.59e−8 rad on both presets).
+An earlier review (docs/physics.md §9) quoted 1 ms → 3.7e−5 m / 3.0e−4 rad, 10 ms → 3.8e−4 / 2.9e−3,
+20 ms → 7.4e−4 / 5.2e−3, 50 ms → 1.7e−3 / 1.0e−2: the middle column, i.e. those figures were taken with the
+unscaled pseudo-inverse and a mean (or first-order) hold of w. :func:`simulate_continuous` instead integrates
+``(x, w)`` together with RK4 (the law evaluated at every RK4 stage), the report's Simulink set-up, where the
+errors decay to 2.5e−11 m / 2e−8 rad by 30 s at 1 ms (the review's figure; measured 2.64e−11 m / 2.59e−8 rad
+on both presets).
 """
 
 from __future__ import annotations
@@ -206,7 +207,7 @@ def model_accelerations(state: np.ndarray, w: np.ndarray, params: Params) -> tup
 
 
 def dfl_matrices(state: np.ndarray, w: np.ndarray, params: Params) -> tuple[np.ndarray, np.ndarray]:
-    """The decoupling matrix and drift of ``(p⃛; ω̈) = A·(ẇ; w_α) + b`` (PHYSICS.md §3 step 2).
+    """The decoupling matrix and drift of ``(p⃛; ω̈) = A·(ẇ; w_α) + b`` (docs/physics.md §3 step 2).
 
     Args:
         state: Tilt-quad states, shape ``(..., 22)``.
@@ -390,13 +391,15 @@ class TiltQuadDFL(BaselinePolicy):
     :meth:`control` returns the env's physical command: rotor speed magnitudes ``ω̄_i = √(σ_i w̃_i)`` (rad/s)
     of the held ``w̃ = w + ½·control_dt·ẇ`` and tilt rates (rad/s), then advances ``w ← w + control_dt·ẇ``
     (error figures of this zero-order hold in the module docstring: 10 ms gives 2.4e−4 m / 1.8e−4 rad on the
-    realistic preset, against 3.8e−4 m / 2.9e−3 rad in PHYSICS.md for the unscaled law).
+    realistic preset, against 3.8e−4 m / 2.9e−3 rad quoted for the unscaled law, docs/physics.md §9).
     ``self.saturation_count`` counts, per batch row, the control steps on which a limit clipped the command.
 
     Args:
         env: A TiltQuad env (its ``decode_observation`` must give ``tilt_angles``).
         gains: Outer-loop gains (default :class:`Gains`).
     """
+
+    vehicle = "TiltQuad"
 
     def __init__(self, env: gym.Env, gains: Gains | None = None) -> None:
         super().__init__(env)
@@ -439,7 +442,7 @@ class TiltQuadDFL(BaselinePolicy):
 
 
 REPORT_ROTATION_D = rot_x(0.1)
-"""R_d = Rx(+0.1) as the report's text says; its printed matrix is Rx(−0.1) (PHYSICS.md §0.7)."""
+"""R_d = Rx(+0.1) as the report's text says; its printed matrix is Rx(−0.1) (docs/physics.md §0.7)."""
 
 
 def report_reference(t: np.ndarray | float, rotation_d: np.ndarray = REPORT_ROTATION_D) -> Reference:
@@ -611,7 +614,7 @@ def _window_max(run: ClosedLoopRun, t0: float, t1: float) -> tuple[float, float]
 def _summary(run: ClosedLoopRun, params: Params) -> dict[str, float]:
     alpha = tiltquad.tilt_angles(run.states)
     speeds = np.sqrt(np.abs(run.w))
-    # The last 10 s: t ∈ [20, 30] s on the report's 30 s run, as PHYSICS.md quotes its ZOH errors.
+    # The last 10 s: t ∈ [20, 30] s on the report's 30 s run, the window of the ZOH errors in docs/physics.md §3.
     e_p_win, e_R_win = _window_max(run, max(0.0, run.t[-1] - 10.0), run.t[-1])
     return {
         "position_error_final": float(run.position_error[-1]),
@@ -763,7 +766,7 @@ def open_loop(out_dir: str | Path, preset: str = "realistic", t_final: float = 4
 
     From level hover the rotors keep the hover w while propellers 1 and 3 are tilted in opposite directions
     at 0.2 rad/s for t ∈ [0.5, 1.5) s (α1 → −0.2, α3 → +0.2 rad, then held). With α = (−a, 0, a, 0) the body
-    wrench per PHYSICS.md §3 is F·w = k_f w_h (0, 2 sin a, 2 + 2 cos a) and
+    wrench per docs/physics.md §3 is F·w = k_f w_h (0, 2 sin a, 2 + 2 cos a) and
     τ·w = (0, −2 k_m w_h sin a, 2 k_m w_h (1 − cos a)): a sideways push along +y (the over-actuation), a
     small loss of lift, and a pitch moment from the tilted drag torques that nothing counters: open loop the
     vehicle pitches over and falls (the report shows no numbers for its open-loop run to compare with).

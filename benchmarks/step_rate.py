@@ -170,7 +170,7 @@ def main() -> None:
         for env_id in VEHICLE_IDS:
             print(f"\nProfile of {env_id}, single env:\n{profile_single_env(env_id, 3000)}")
     if args.ppo:
-        env_id = "rwvtol/Hexacopter-Hover-v0"
+        env_id = "rwvtol/Hexacopter-Hover-v1"
         n_envs, steps = 16, 8192 if args.quick else 32768
         native = ppo_rate(env_id, n_envs, steps, native=True)
         dummy = ppo_rate(env_id, n_envs, steps, native=False)

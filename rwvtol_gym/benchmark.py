@@ -7,72 +7,64 @@ Usage::
 
 Writes ``OUT/benchmark.md`` (a generated table: never edit it by hand), ``OUT/benchmark.json`` (every
 episode's metrics) and plots ``OUT/benchmark_<vehicle>-<task>_errors.png`` (position and attitude error over
-time, each policy on the same seed) and ``OUT/benchmark_metrics.png`` (bar charts). With ``--update-readme``
-the table replaces the text between the README's ``<!-- benchmark:start -->`` and ``<!-- benchmark:end -->``.
+time, each policy on the same episode) and ``OUT/benchmark_seeds.png`` (every training seed's final error).
+With ``--update-readme`` the table replaces the text between the README's ``<!-- benchmark:start -->`` and
+``<!-- benchmark:end -->``.
 
-This module sits at the top of the stack: it is the one place in ``rwvtol_gym`` that imports the
-``baselines`` package (lazily) and the trained agents.
+Agents are scored per training seed (``agents/<algo>/<env id>/seed-<k>/``, :mod:`rwvtol_gym.policies`) and
+summarised across seeds with the interquartile mean and a 95 % bootstrap interval (:mod:`rwvtol_gym.statistics`).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import platform
 import sys
-from dataclasses import dataclass
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 import rwvtol_gym
+from rwvtol_gym.evaluate import json_text
 from rwvtol_gym.evaluation import (
+    STRICT_ATTITUDE,
+    STRICT_POSITION,
     SUCCESS_ATTITUDE,
     SUCCESS_POSITION,
-    WORST_FRACTION,
     aggregate,
     evaluate,
     metrics_to_dicts,
 )
+from rwvtol_gym.policies import AGENTS_DIR, policies_for
+from rwvtol_gym.statistics import SeedSummary, summarize
+from rwvtol_gym.tables import fmt, fmt_interval, update_readme
 
-AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
-
-
-@dataclass(frozen=True)
-class Entry:
-    """One policy to benchmark on one env."""
-
-    env_id: str
-    label: str
-    policy: Any
-
-
-def shipped_agents(env_id: str, agents_dir: Path = AGENTS_DIR) -> dict[str, Path]:
-    """Run directories of the agents shipped for ``env_id``: ``agents/<algo>/<env id>/model.zip``."""
-    found = {}
-    for algo_dir in sorted(p for p in agents_dir.iterdir() if p.is_dir() and p.name != "hyperparams"):
-        run = algo_dir / env_id
-        if (run / "model.zip").is_file():
-            found[algo_dir.name.upper()] = run
-    return found
+#: Reset seeds of the benchmark episodes start here: disjoint from the training seeds (0..4, whose vectorised
+#: training envs reset rows with seed + row), from train.py's own evaluation (10000..) and from robustness (20000..).
+BENCHMARK_SEED = 50_000
+#: The per-seed scores summarised across training seeds: (aggregate key, label, higher is better, percent).
+SEED_METRICS = (
+    ("success_rate", "success", True, True),
+    ("strict_success_rate", "strict success", True, True),
+    ("final_position_error", "final pos", False, False),
+    ("rms_position_error", "RMS pos", False, False),
+)
 
 
-def policies_for(env_id: str, agents_dir: Path = AGENTS_DIR) -> list[Entry]:
-    """The report's baseline for the env's vehicle and every shipped agent."""
-    from baselines import make_baseline  # top of the stack: see the module docstring
-    from rwvtol_gym.training import load_agent
-
-    env = gym.make(env_id)
-    entries = [Entry(env_id, "baseline", make_baseline(env))]
-    for label, run in shipped_agents(env_id, agents_dir).items():
-        entries.append(Entry(env_id, label, load_agent(run)))
-    return entries
+def seed_score(aggregate_: dict[str, Any], key: str) -> float:
+    """One training seed's score for ``key``: a rate as it is, an error as its median over the episodes."""
+    value = aggregate_[key]
+    return float(value if isinstance(value, float) else value["median"])
 
 
 def run(env_ids: list[str], episodes: int, seed: int, agents_dir: Path = AGENTS_DIR) -> list[dict[str, Any]]:
-    """Evaluate every policy of every env on seeds ``seed .. seed + episodes − 1``."""
+    """Evaluate every policy (every training seed of every agent) of every env on seeds ``seed ..``.
+
+    Returns one record per (env, policy, training seed): the baseline has ``training_seed`` ``None``.
+    """
     seeds = list(range(seed, seed + episodes))
     results = []
     for env_id in env_ids:
@@ -82,6 +74,7 @@ def run(env_ids: list[str], episodes: int, seed: int, agents_dir: Path = AGENTS_
                 {
                     "env_id": env_id,
                     "policy": entry.label,
+                    "training_seed": entry.seed,
                     "seeds": seeds,
                     "aggregate": aggregate(metrics),
                     "episodes": metrics_to_dicts(metrics),
@@ -95,42 +88,85 @@ def run(env_ids: list[str], episodes: int, seed: int, agents_dir: Path = AGENTS_
     return results
 
 
-def _fmt(x: float, digits: int = 3) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "–"
-    return f"{x:.{digits}g}"
+def across_seeds(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per (env, policy): the baseline's episode aggregate, or an agent's statistics over its seeds.
+
+    An agent's row holds, per metric of :data:`SEED_METRICS`, the IQM over training seeds with its 95 %
+    stratified-bootstrap interval (:func:`rwvtol_gym.statistics.summarize`) and the worst seed.
+    """
+    rows: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in results:
+        rows.setdefault((r["env_id"], r["policy"]), []).append(r)
+    out = []
+    for (env_id, policy), group in rows.items():
+        row: dict[str, Any] = {"env_id": env_id, "policy": policy}
+        if group[0]["training_seed"] is None:
+            row["aggregate"] = group[0]["aggregate"]
+        else:
+            train_seeds = [g["training_seed"] for g in group]
+            row["training_seeds"] = train_seeds
+            row["summary"] = {
+                key: asdict(summarize([seed_score(g["aggregate"], key) for g in group], train_seeds, better))
+                for key, _, better, _ in SEED_METRICS
+            }
+            row["failure_rate"] = float(np.mean([g["aggregate"]["failure_rate"] for g in group]))
+        out.append(row)
+    return out
 
 
 def table(results: list[dict[str, Any]], episodes: int, seed: int) -> str:
     """The generated Markdown table with a header saying how it was produced."""
     lines = [
         f"Generated by `python -m rwvtol_gym.benchmark --episodes {episodes} --seed {seed}`: "
-        f"{episodes} episodes per row on reset seeds {seed}..{seed + episodes - 1} (identical initial states "
-        "and references for every policy), deterministic actions, default env settings (100 Hz control, "
-        f"RK4 at 1 kHz, 10 s episodes). Success: no termination and, over the last second, mean position "
-        f"error < {SUCCESS_POSITION} m and attitude error < {SUCCESS_ATTITUDE} rad. Worst-10 %: mean of the "
-        f"worst {int(WORST_FRACTION * 100)} % of episodes. Errors in m and rad.",
+        f"{episodes} evaluation episodes per policy on reset seeds {seed}..{seed + episodes - 1} (identical initial "
+        "states and references for every policy; disjoint from every training seed), deterministic actions, "
+        "default env settings (100 Hz control, RK4 at 1 kHz, 10 s episodes). Success: no termination and, over the "
+        f"last second, mean position error < {SUCCESS_POSITION} m and attitude error < {SUCCESS_ATTITUDE} rad; "
+        f"strict success: the same below {STRICT_POSITION} m and {STRICT_ATTITUDE} rad. Agents: each training "
+        "seed is scored on the same episodes (its success rates, and the median over episodes of its final and RMS "
+        "position errors); the cell is the interquartile mean over training seeds with its 95 % stratified-"
+        "bootstrap confidence interval (rliable), and the worst seed is named with its values. The baseline "
+        "(one controller, no training seed) shows its rates and median errors over the episodes. Errors in m.",
         "",
-        "| env | policy | success | crashed | RMS pos | final pos | worst-10 % RMS pos | RMS att | final att "
-        "| effort | settle [s] | return |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| env | policy | seeds | success | strict success | final pos | RMS pos | crashed | worst seed |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in results:
-        a = r["aggregate"]
-        settle = a["settle_time"]
+    for row in across_seeds(results):
+        env = row["env_id"].removeprefix("rwvtol/")
+        if "aggregate" in row:
+            a = row["aggregate"]
+            lines.append(
+                f"| {env} | {row['policy']} | – | {a['success_rate']:.0%} | {a['strict_success_rate']:.0%} "
+                f"| {fmt(a['final_position_error']['median'])} | {fmt(a['rms_position_error']['median'])} "
+                f"| {a['failure_rate']:.0%} | – |"
+            )
+            continue
+        summ = {key: SeedSummary(**{**v, "values": tuple(v["values"]), "seeds": tuple(v["seeds"])})
+                for key, v in row["summary"].items()}  # fmt: skip
+        cells = [fmt_interval(summ[key], percent) for key, _, _, percent in SEED_METRICS]
+        # The worst seed: lowest strict success, then highest final error.
+        worst = min(
+            range(len(row["training_seeds"])),
+            key=lambda i: (summ["strict_success_rate"].values[i], -summ["final_position_error"].values[i]),
+        )
+        worst_cell = (
+            f"{row['training_seeds'][worst]}: {summ['success_rate'].values[worst]:.0%} / "
+            f"{summ['strict_success_rate'].values[worst]:.0%} / {fmt(summ['final_position_error'].values[worst])}"
+        )
         lines.append(
-            f"| {r['env_id'].removeprefix('rwvtol/')} | {r['policy']} | {a['success_rate']:.0%} "
-            f"| {a['failure_rate']:.0%} | {_fmt(a['rms_position_error']['mean'])} "
-            f"| {_fmt(a['final_position_error']['mean'])} | {_fmt(a['rms_position_error']['worst10'])} "
-            f"| {_fmt(a['rms_attitude_error']['mean'])} | {_fmt(a['final_attitude_error']['mean'])} "
-            f"| {_fmt(a['control_effort']['mean'])} | {_fmt(settle['mean'])} "
-            f"| {_fmt(a['episode_return']['mean'], 4)} |"
+            f"| {env} | {row['policy']} | {len(row['training_seeds'])} | "
+            + " | ".join(cells)
+            + f" | {row['failure_rate']:.0%} | {worst_cell} |"
         )
     return "\n".join(lines) + "\n"
 
 
 def plot(results: list[dict[str, Any]], out: Path) -> list[Path]:
-    """Error-over-time plots per env (same seed for every policy) and a bar chart of the main metrics."""
+    """Error-over-time plots per env (same episode for every policy) and the per-seed spread of final errors.
+
+    The spread plot shows, per env, each training seed's median final position error as a dot (one column per
+    algorithm) and the baseline's as a line, so no seed hides behind an average.
+    """
     from rwvtol_gym.plotting import pyplot
 
     plt = pyplot()
@@ -141,47 +177,48 @@ def plot(results: list[dict[str, Any]], out: Path) -> list[Path]:
     for env_id, rows in by_env.items():
         fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
         for r in rows:
+            if r["training_seed"] not in (None, min(g["training_seed"] for g in rows if g["policy"] == r["policy"])):
+                continue  # one curve per policy: its lowest training seed
+            label = r["policy"] if r["training_seed"] is None else f"{r['policy']} (seed {r['training_seed']})"
             tr = r["trace"]
-            axes[0].semilogy(tr["t"], tr["position_error"], label=r["policy"])
-            axes[1].semilogy(tr["t"], tr["attitude_error"], label=r["policy"])
+            axes[0].semilogy(tr["t"], tr["position_error"], label=label)
+            axes[1].semilogy(tr["t"], tr["attitude_error"], label=label)
         axes[0].set_ylabel("‖p − p_d‖ [m]")
         axes[1].set_ylabel("attitude error [rad]")
         for ax in axes:
             ax.set_xlabel("t [s]")
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=8)
-        fig.suptitle(f"{env_id}: seed {rows[0]['seeds'][0]}")
+        fig.suptitle(f"{env_id}: episode seed {rows[0]['seeds'][0]}")
         path = out / f"benchmark_{env_id.removeprefix('rwvtol/')}_errors.png"
         fig.savefig(path, dpi=100, bbox_inches="tight")
         plt.close(fig)
         paths.append(path)
-    metrics = [("success_rate", "success rate"), ("rms_position_error", "RMS position error [m]"),
-               ("rms_attitude_error", "RMS attitude error [rad]")]  # fmt: skip
-    fig, axes = plt.subplots(1, len(metrics), figsize=(14, 4))
-    labels = [f"{r['env_id'].removeprefix('rwvtol/')}\n{r['policy']}" for r in results]
-    for ax, (key, title) in zip(axes, metrics, strict=True):
-        vals = [r["aggregate"][key] if key == "success_rate" else r["aggregate"][key]["mean"] for r in results]
-        ax.bar(range(len(vals)), vals, color=["tab:gray" if r["policy"] == "baseline" else "tab:blue" for r in results])
-        ax.set_xticks(range(len(vals)), labels, rotation=90, fontsize=7)
-        ax.set_title(title)
-        if key != "success_rate":
-            ax.set_yscale("log")
-    path = out / "benchmark_metrics.png"
+    fig, axes = plt.subplots(1, len(by_env), figsize=(2.6 * len(by_env), 3.6), squeeze=False)
+    for ax, (env_id, rows) in zip(axes[0], by_env.items(), strict=True):
+        agents = list(dict.fromkeys(r["policy"] for r in rows if r["training_seed"] is not None))
+        for r in rows:
+            value = seed_score(r["aggregate"], "final_position_error")
+            if r["training_seed"] is None:
+                ax.axhline(value, color="k", linestyle="--", linewidth=1, label="baseline")
+            else:
+                x = agents.index(r["policy"])
+                ax.plot(x, value, "o", color=f"C{x}", alpha=0.8)
+                ax.annotate(str(r["training_seed"]), (x, value), xytext=(4, 0), textcoords="offset points", fontsize=6)
+        ax.axhline(STRICT_POSITION, color="tab:green", linestyle=":", linewidth=1, label="strict threshold")
+        ax.set_xticks(range(len(agents)), agents)
+        ax.set_xlim(-0.6, len(agents) - 0.4)
+        ax.set_yscale("log")
+        ax.set_title(env_id.removeprefix("rwvtol/"), fontsize=9)
+        ax.grid(True, axis="y", alpha=0.3)
+    axes[0, 0].set_ylabel("median final position error per training seed [m]")
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    path = out / "benchmark_seeds.png"
     fig.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(fig)
     paths.append(path)
     return paths
-
-
-def update_readme(readme: Path, text: str, section: str = "benchmark") -> None:
-    """Replace the README's generated section (between ``<!-- SECTION:start -->`` and ``:end``) with ``text``."""
-    start, end = f"<!-- {section}:start -->", f"<!-- {section}:end -->"
-    src = readme.read_text()
-    if start not in src or end not in src:
-        raise ValueError(f"{readme} has no {start} … {end} section")
-    head, rest = src.split(start, 1)
-    _, tail = rest.split(end, 1)
-    readme.write_text(f"{head}{start}\n{text}{end}{tail}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -192,11 +229,13 @@ def main(argv: list[str] | None = None) -> int:
         return robustness.main([a for a in argv if a != "--robustness"])
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--episodes", type=int, default=20, help="episodes per env and policy")
-    p.add_argument("--seed", type=int, default=0, help="first reset seed")
+    p.add_argument("--seed", type=int, default=BENCHMARK_SEED, help="first reset seed of the evaluation episodes")
     p.add_argument("--env", action="append", default=None, help="env id (repeatable; default: all six)")
     p.add_argument("--out", type=Path, default=Path("results"), help="output directory")
     p.add_argument("--agents", type=Path, default=AGENTS_DIR, help="directory of shipped agents")
     p.add_argument("--update-readme", type=Path, default=None, help="README whose benchmark section to rewrite")
+    p.add_argument("--robustness", action="store_true", help="run the robustness benchmark instead "
+                   "(rwvtol_gym.robustness; see its --help); the other options are passed to it")  # fmt: skip
     args = p.parse_args(argv)
     if args.episodes < 1:
         p.error("--episodes must be >= 1")
@@ -209,7 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     text = table(results, args.episodes, args.seed)
     (args.out / "benchmark.md").write_text(text)
     meta = {"python": sys.version.split()[0], "machine": platform.machine(), "rwvtol_gym": rwvtol_gym.__version__}
-    (args.out / "benchmark.json").write_text(json.dumps({"meta": meta, "results": results}, indent=1))
+    (args.out / "benchmark.json").write_text(json_text({"meta": meta, "results": results}, indent=1))
     plot(results, args.out)
     if args.update_readme is not None:
         update_readme(args.update_readme, text)

@@ -85,6 +85,11 @@ RANDOMISED_FIELDS = {
 _FT = 0.3048  # m per foot
 
 
+def _is_real(value: Any) -> bool:
+    """Whether ``value`` is a real scalar number: Python or NumPy, not a bool, string or complex."""
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool | np.bool_)
+
+
 def dryden_low_altitude(altitude: float, wind_speed_20ft: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """MIL-HDBK-1797 low-altitude (h < 1000 ft) Dryden intensities and length scales.
 
@@ -142,10 +147,11 @@ class Disturbances:
         for name in ("wind", "gust_intensity", "gust_length_scale"):
             value = getattr(self, name)
             try:
-                arr = np.asarray(value, dtype=float)
+                arr = np.asarray(value)
             except (TypeError, ValueError):
                 raise ValueError(f"disturbances.{name} must be 3 finite numbers, got {value!r}") from None
-            if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+            # Real numbers only: a float conversion would parse strings and drop imaginary parts.
+            if arr.dtype.kind not in "iuf" or arr.shape != (3,) or not np.all(np.isfinite(arr)):
                 raise ValueError(f"disturbances.{name} must be 3 finite numbers, got {value!r}")
             object.__setattr__(self, name, tuple(float(v) for v in arr))
         if not all(s >= 0.0 for s in self.gust_intensity):
@@ -171,12 +177,12 @@ class Disturbances:
             checks[name] = (0.0, 0.5, True, "in [0, 0.5] (relative half-width)")
         for name, (low, high, closed, allowed) in checks.items():
             value = getattr(self, name)
-            ok = isinstance(value, int | float | np.floating | np.integer) and not isinstance(value, bool)
-            ok = ok and math.isfinite(value) and (value >= low if closed else value > low) and value <= high
-            if not ok:
+            ok = _is_real(value) and math.isfinite(value) and (value >= low if closed else value > low)
+            if not (ok and value <= high):
                 raise ValueError(f"disturbances.{name} must be {allowed}, got {value!r}")
+        # The same real-number test as the other options (a NumPy scalar such as np.float32(0.1) is one).
         if self.drag_area is not None and not (
-            isinstance(self.drag_area, int | float) and math.isfinite(self.drag_area) and self.drag_area >= 0.0
+            _is_real(self.drag_area) and math.isfinite(self.drag_area) and self.drag_area >= 0.0
         ):
             raise ValueError(f"disturbances.drag_area must be >= 0 (m²) or None, got {self.drag_area!r}")
         delay = self.observation_delay
@@ -321,7 +327,9 @@ class DrydenFilter:
 
     def output(self, x: np.ndarray) -> np.ndarray:
         """The gust (u, v, w) in mean-wind axes (m/s), ``(..., 3)``."""
-        return x @ self.C.T
+        # An elementwise product and sum, not ``x @ C.T``: BLAS picks gemv or gemm by the batch size and
+        # rounds differently, and a VectorEnv row must equal the single env bit for bit.
+        return np.sum(self.C * np.asarray(x)[..., None, :], axis=-1)
 
 
 def _rotvec_to_rot(n: np.ndarray) -> np.ndarray:

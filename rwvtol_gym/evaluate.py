@@ -2,8 +2,8 @@
 
 Usage::
 
-    python -m rwvtol_gym.evaluate --env rwvtol/Hexacopter-Hover-v0 --policy baseline --episodes 20
-    python -m rwvtol_gym.evaluate --env rwvtol/Hexacopter-Hover-v0 --policy agents/ppo/rwvtol/Hexacopter-Hover-v0 \\
+    python -m rwvtol_gym.evaluate --env rwvtol/Hexacopter-Hover-v1 --policy baseline --episodes 20
+    python -m rwvtol_gym.evaluate --env rwvtol/Hexacopter-Hover-v1 --policy agents/ppo/rwvtol/Hexacopter-Hover-v1 \\
         --json results/ppo_hex.json --video results/videos
 
 ``--policy`` is ``baseline`` (the report's controller for the env's vehicle) or a run directory written by
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -23,6 +24,25 @@ import gymnasium as gym
 
 import rwvtol_gym
 from rwvtol_gym.evaluation import aggregate, evaluate, metrics_to_dicts
+
+
+def json_text(record: Any, indent: int | None = 2) -> str:
+    """``record`` as strict JSON: non-finite floats (a settle time that never came: NaN) become ``null``.
+
+    ``json.dumps`` alone writes a bare ``NaN``, which is not JSON and which strict parsers (``jq``, browsers,
+    ``json.loads(..., parse_constant=...)``) reject.
+    """
+
+    def finite(x: Any) -> Any:
+        if isinstance(x, float):
+            return x if math.isfinite(x) else None
+        if isinstance(x, dict):
+            return {k: finite(v) for k, v in x.items()}
+        if isinstance(x, list | tuple):
+            return [finite(v) for v in x]
+        return x
+
+    return json.dumps(finite(record), indent=indent, allow_nan=False)
 
 
 def load_policy(spec: str, env_id: str) -> Any:
@@ -87,10 +107,10 @@ def main(argv: list[str] | None = None) -> int:
     summary = aggregate(metrics)
     record = {"env_id": args.env, "policy": args.policy, "seeds": seeds, "deterministic": True}
     record |= {"aggregate": summary, "episodes": metrics_to_dicts(metrics)}
-    print(json.dumps({k: record[k] for k in ("env_id", "policy", "aggregate")}, indent=2))
+    print(json_text({k: record[k] for k in ("env_id", "policy", "aggregate")}, indent=2))
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(record, indent=2))
+        args.json.write_text(json_text(record, indent=2))
     if args.video is not None:
         # reset the controller's state: the same object just ran the batched evaluation
         policy = load_policy(args.policy, args.env)

@@ -22,6 +22,10 @@ import rwvtol_gym  # noqa: F401  (registers the ids)
 # position error is below SUCCESS_POSITION (m) and the attitude error below SUCCESS_ATTITUDE (rad).
 SUCCESS_POSITION = 0.1
 SUCCESS_ATTITUDE = 0.1
+# The strict criterion: the same, with the thresholds of a precise controller (2 cm, 0.02 rad). The loose one
+# counts an agent 9 cm off as a success; the report's controllers end below a millimetre.
+STRICT_POSITION = 0.02
+STRICT_ATTITUDE = 0.02
 # Settling: the first time after which the position error stays below this (m).
 SETTLE_POSITION = 0.1
 # The worst-case tail: mean of the worst WORST_FRACTION of episodes (CVaR-style).
@@ -47,6 +51,7 @@ class EpisodeMetrics:
         failed: Whether the episode terminated (crash, out of bounds, divergence).
         termination_reason: The env's reason, or ``""``.
         success: Not failed and the last second's mean errors below the success thresholds.
+        strict_success: Not failed and the last second's mean errors below the strict thresholds.
         rms_position_error: RMS of ‖p − p_d‖ over the episode (m).
         final_position_error: Mean ‖p − p_d‖ over the last second (m).
         max_position_error: Largest ‖p − p_d‖ (m).
@@ -63,6 +68,7 @@ class EpisodeMetrics:
     failed: bool
     termination_reason: str
     success: bool
+    strict_success: bool
     rms_position_error: float
     final_position_error: float
     max_position_error: float
@@ -127,6 +133,7 @@ def episode_metrics(
         failed=failed,
         termination_reason=termination_reason,
         success=(not failed) and final_p < SUCCESS_POSITION and final_R < SUCCESS_ATTITUDE,
+        strict_success=(not failed) and final_p < STRICT_POSITION and final_R < STRICT_ATTITUDE,
         rms_position_error=float(np.sqrt(np.mean(position_error**2))),
         final_position_error=final_p,
         max_position_error=float(np.max(position_error)),
@@ -209,7 +216,7 @@ def evaluate(
 
 
 def aggregate(metrics: Sequence[EpisodeMetrics]) -> dict[str, Any]:
-    """Mean, standard deviation and worst-10 % tail of each metric, plus success and failure rates.
+    """Mean, median, standard deviation and worst-10 % tail of each metric, plus success and failure rates.
 
     The tail is the mean of the worst ``ceil(10 %)`` episodes (highest errors, lowest return), CVaR-style.
     Errors of failed episodes are included as measured up to the failure.
@@ -221,6 +228,7 @@ def aggregate(metrics: Sequence[EpisodeMetrics]) -> dict[str, Any]:
     out: dict[str, Any] = {
         "episodes": n,
         "success_rate": float(np.mean([m.success for m in metrics])),
+        "strict_success_rate": float(np.mean([m.strict_success for m in metrics])),
         "failure_rate": float(np.mean([m.failed for m in metrics])),
     }
     higher_is_better = {"episode_return"}
@@ -240,6 +248,7 @@ def aggregate(metrics: Sequence[EpisodeMetrics]) -> dict[str, Any]:
         worst = np.sort(finite)[:k] if name in higher_is_better else np.sort(finite)[::-1][:k]
         out[name] = {
             "mean": float(np.mean(finite)) if finite.size else math.nan,
+            "median": float(np.median(finite)) if finite.size else math.nan,
             "std": float(np.std(finite)) if finite.size else math.nan,
             "worst10": float(np.mean(worst)) if worst.size else math.nan,
         }

@@ -4,10 +4,11 @@ Usage::
 
     python -m rwvtol_gym.robustness --episodes 10 --out results      (or: python -m rwvtol_gym.benchmark --robustness)
 
-Each policy (the report's baseline and every shipped agent, :func:`rwvtol_gym.benchmark.policies_for`) runs on
-the same seeds under each condition of :data:`rwvtol_gym.disturbances.CONDITIONS` through the one harness
-(:func:`rwvtol_gym.evaluation.evaluate` with ``env_kwargs={"disturbances": condition}``). The controllers are
-built from the nominal env and are never told the condition. Writes ``OUT/robustness.md`` (a generated table:
+Each policy (the report's baseline and each shipped agent's lowest training seed,
+:func:`rwvtol_gym.policies.policies_for`) runs on the same seeds under each condition of
+:data:`rwvtol_gym.disturbances.CONDITIONS` through the one harness (:func:`rwvtol_gym.evaluation.evaluate` with
+``env_kwargs={"disturbances": condition}``). The controllers are built from the nominal env and are never told
+the condition. Writes ``OUT/robustness.md`` (a generated table:
 never edit it by hand), ``OUT/robustness.json`` (every episode) and ``OUT/robustness.png`` (RMS position error
 and success rate per condition).
 """
@@ -15,16 +16,17 @@ and success rate per condition).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
-from rwvtol_gym.benchmark import AGENTS_DIR, _fmt, policies_for, update_readme
 from rwvtol_gym.disturbances import CONDITIONS
+from rwvtol_gym.evaluate import json_text
 from rwvtol_gym.evaluation import SUCCESS_ATTITUDE, SUCCESS_POSITION, WORST_FRACTION, aggregate, evaluate
+from rwvtol_gym.policies import AGENTS_DIR, policies_for
+from rwvtol_gym.tables import fmt, update_readme
 
-HOVER_ENVS = ("rwvtol/Hexacopter-Hover-v0", "rwvtol/TiltQuad-Hover-v0", "rwvtol/Helicopter-Hover-v0")
+HOVER_ENVS = ("rwvtol/Hexacopter-Hover-v1", "rwvtol/TiltQuad-Hover-v0", "rwvtol/Helicopter-Hover-v0")
 
 
 def run(
@@ -34,7 +36,9 @@ def run(
     seeds = list(range(seed, seed + episodes))
     results = []
     for env_id in env_ids:
-        for entry in policies_for(env_id, agents_dir):
+        # One training seed per agent (the lowest): 9 conditions × 5 seeds would multiply the cost; the
+        # across-seed intervals live in the nominal benchmark.
+        for entry in policies_for(env_id, agents_dir, first_seed_only=True):
             for condition in conditions:
                 metrics = evaluate(entry.policy, env_id, seeds, env_kwargs={"disturbances": condition})
                 results.append(
@@ -70,8 +74,8 @@ def table(results: list[dict[str, Any]], episodes: int, seed: int) -> str:
     for r in results:
         a = r["aggregate"]
         cell = (
-            f"{a['success_rate']:.0%} / {_fmt(a['rms_position_error']['mean'])} / "
-            f"{_fmt(a['rms_position_error']['worst10'])}"
+            f"{a['success_rate']:.0%} / {fmt(a['rms_position_error']['mean'])} / "
+            f"{fmt(a['rms_position_error']['worst10'])}"
         )
         rows.setdefault((r["env_id"].removeprefix("rwvtol/"), r["policy"]), {})[r["condition"]] = cell
     for (env, policy), cells in rows.items():
@@ -138,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     results = run(args.env or list(HOVER_ENVS), conditions, args.episodes, args.seed, args.agents)
     text = table(results, args.episodes, args.seed)
     (args.out / "robustness.md").write_text(text)
-    (args.out / "robustness.json").write_text(json.dumps(results, indent=1))
+    (args.out / "robustness.json").write_text(json_text(results, indent=1))
     plot(results, args.out / "robustness.png")
     if args.update_readme is not None:
         update_readme(args.update_readme, text, section="robustness")

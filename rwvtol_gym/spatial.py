@@ -1,6 +1,6 @@
 """Rotations on SO(3): hat/vee, quaternions, ZYX Euler angles, projection and distances.
 
-Conventions (DESIGN.md): a rotation matrix ``R`` maps body coordinates to world coordinates; quaternions are
+Conventions (docs/physics.md): a rotation matrix ``R`` maps body coordinates to world coordinates; quaternions are
 Hamilton, scalar first ``q = (q0, q1, q2, q3)``, body to world; Euler angles are ZYX,
 ``R = Rz(psi) @ Ry(theta) @ Rx(phi)``, stored as ``(phi, theta, psi)``.
 
@@ -11,6 +11,8 @@ and leading dimensions broadcast.
 from __future__ import annotations
 
 import numpy as np
+
+from rwvtol_gym.vehicles._compiled import quaternion_rows_to_rotation
 
 ArrayLike = np.ndarray
 
@@ -83,19 +85,14 @@ def quat_to_rot(q: ArrayLike) -> np.ndarray:
     Returns:
         ``R(q)``, shape ``(..., 3, 3)``.
     """
-    q = np.asarray(q, dtype=float)
-    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    R = np.empty(q.shape[:-1] + (3, 3))
-    R[..., 0, 0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
-    R[..., 0, 1] = 2.0 * (q1 * q2 - q0 * q3)
-    R[..., 0, 2] = 2.0 * (q0 * q2 + q1 * q3)
-    R[..., 1, 0] = 2.0 * (q1 * q2 + q0 * q3)
-    R[..., 1, 1] = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
-    R[..., 1, 2] = 2.0 * (q2 * q3 - q0 * q1)
-    R[..., 2, 0] = 2.0 * (q1 * q3 - q0 * q2)
-    R[..., 2, 1] = 2.0 * (q0 * q1 + q2 * q3)
-    R[..., 2, 2] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
-    return R
+    q = np.asarray(q, dtype=np.float64)
+    if q.shape[-1:] != (4,):
+        raise ValueError(f"quaternions must have 4 entries in their last axis, got shape {q.shape}")
+    # The expressions live once, in the compiled kernel the vehicle models use.
+    rows = np.ascontiguousarray(q.reshape(-1, 4))
+    R = np.empty((rows.shape[0], 9))
+    quaternion_rows_to_rotation(rows, R)
+    return R.reshape(q.shape[:-1] + (3, 3))
 
 
 def rot_to_quat(R: ArrayLike) -> np.ndarray:

@@ -2,26 +2,57 @@
 
 ``train.py`` at the repository root is a thin command line over :func:`train`. A run directory holds::
 
-    model.zip            the SB3 model (written atomically)
-    vecnormalize.pkl     observation/return normalisation statistics (when ``normalize`` is on)
-    config.yml           the resolved hyperparameters and run settings
-    command.txt          the command line that produced the run
-    progress.csv         SB3's training log (the learning curve), plus learning_curve.png
-    evaluations.npz      SB3's periodic evaluation record
-    evaluation.json      the harness's metrics on fixed seeds after training
-    checkpoints/         periodic model + normalisation snapshots, for --resume
-    events.out.tfevents* tensorboard logs (``tensorboard --logdir DIR``)
+    model.zip               the final SB3 model
+    vecnormalize.pkl        its observation/return normalisation statistics (when ``normalize`` is on)
+    config.yml              the resolved hyperparameters and run settings (algo, env_id, env_kwargs, ...)
+    command.txt             the command line of every (re)start, one per line
+    progress.csv            SB3's training log across resumes (the learning curve), plus learning_curve.png
+    evaluations.npz         SB3's periodic evaluation record across resumes
+    evaluation.json         the harness's metrics on fixed seeds after training (strict JSON: NaN is null)
+    checkpoints/steps_<N>/  model.zip (+ vecnormalize.pkl) after N environment steps, for --resume
+    events.out.tfevents*    tensorboard logs (``tensorboard --logdir DIR``)
 
-A resumed run keeps the earlier part of its log as ``progress.<k>.csv``; the learning curve joins them.
+How the files are written, so that a kill at any moment leaves a run that resumes correctly:
+
+- Every file but the appended logs (``progress.csv``, ``command.txt``, tensorboard's) goes to a hidden
+  temporary name in its directory (``.<name>.tmp-<hex>...``) and is renamed into place; a checkpoint is a
+  hidden directory renamed into place once its model and statistics are both in it, so a checkpoint exists
+  whole or not at all. The next run in the directory removes the hidden leftovers. Files get the permissions
+  of the umask.
+- A checkpoint is written every ``checkpoint_freq`` steps, at the end of training and on SIGINT (Ctrl-C: the
+  run saves a checkpoint, then raises ``KeyboardInterrupt``; a second Ctrl-C stops at once).
+- At the end, in this order: the final checkpoint, ``vecnormalize.pkl``, ``model.zip`` (last of the pair, so a
+  ``model.zip`` with the run's steps always has its statistics), ``learning_curve.png``, ``evaluation.json``.
+  A training that is about to learn removes a stale ``evaluation.json`` first, so (with ``eval_episodes > 0``)
+  ``evaluation.json`` marks a finished run.
+
+Resuming (``resume=True``, ``--resume``) continues from :func:`latest_checkpoint`: the newest complete
+checkpoint, or the final ``model.zip`` where no checkpoint is as new (runs shorter than the checkpoint
+interval, runs from before this layout). ``progress.csv`` and ``evaluations.npz`` keep their rows up to the
+resumed step and continue after it. The resumed run must have the same algo, env id, env kwargs and
+normalisation (checked against ``config.yml``). A run without ``resume`` refuses a directory that holds
+checkpoints of an earlier run.
+Runs from before this layout are read too: their flat ``checkpoints/model_<N>_steps.zip`` +
+``vecnormalize_<N>_steps.pkl`` pairs (when complete) and their ``progress.<k>.csv`` parts (joined in the
+learning curve).
 """
 
 from __future__ import annotations
 
+import contextlib
+import csv
+import dataclasses
 import json
 import os
+import re
 import shlex
+import shutil
+import signal
 import sys
-import tempfile
+import threading
+import uuid
+import zipfile
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,7 +69,9 @@ ALGOS = ("ppo", "sac", "td3")
 _COMMON = {"learning_rate", "gamma", "policy_kwargs", "verbose", "seed", "device"}
 ALGO_KWARGS = {
     "ppo": _COMMON
-    | {"n_steps", "batch_size", "n_epochs", "gae_lambda", "clip_range", "ent_coef", "vf_coef", "max_grad_norm"},
+    | {"n_steps", "batch_size", "n_epochs", "gae_lambda", "clip_range", "ent_coef", "vf_coef", "max_grad_norm"}
+    # gSDE: exploration noise that is a function of the state, held for sde_sample_freq steps (see ppo.yml).
+    | {"use_sde", "sde_sample_freq"},
     "sac": _COMMON
     | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "ent_coef"},
     "td3": _COMMON
@@ -54,6 +87,7 @@ RUN_KEYS = {
     "checkpoint_freq",
     "policy",
     "env_kwargs",
+    "curriculum",
 }
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
 
@@ -70,7 +104,8 @@ class TrainConfig:
         seed: Random seed.
         n_envs: Number of vehicles in the batched training env (overrides ``n_envs``).
         out: Run directory.
-        resume: Continue from the latest checkpoint in ``out``.
+        resume: Continue the run in ``out`` from :func:`latest_checkpoint` (``FileNotFoundError`` where there is
+            none: a directory with no complete checkpoint and no final model).
         eval_episodes: Episodes of the final harness evaluation (fixed seeds 0..N−1 offset by 10 000).
         progress_bar: Show SB3's progress bar.
         env_kwargs: Extra env keyword arguments (e.g. ``{"params": "report"}``).
@@ -90,6 +125,71 @@ class TrainConfig:
     progress_bar: bool = True
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     threads: int = 1
+
+
+@dataclass(frozen=True)
+class Curriculum:
+    """Initial-state curriculum: the random initial state's half-widths grow from ``start`` to the task's own.
+
+    The scale (:attr:`rwvtol_gym.envs.core.RotorcraftSim.initial_state_scale`) is ``start`` at step 0 and
+    rises linearly to 1 at ``until`` × the run's timesteps, then stays at 1. An untrained policy first meets
+    small offsets from the setpoint it can learn to hold, instead of crashing for the first half-million
+    steps from the full distribution. It is a function of the step count, so a resumed run continues it; the
+    evaluation env always runs the full distribution. YAML: ``curriculum: {start: 0.1, until: 0.5}``.
+
+    Attributes:
+        start: Scale at the first step, in [0, 1].
+        until: Fraction of the run's timesteps at which the scale reaches 1, in (0, 1].
+    """
+
+    start: float
+    until: float
+
+    def __post_init__(self) -> None:
+        for name, value, low_open in (("start", self.start, False), ("until", self.until, True)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"curriculum.{name} must be a number, got {value!r}")
+            above_low = value > 0.0 if low_open else value >= 0.0
+            if not (above_low and value <= 1.0):
+                raise ValueError(f"curriculum.{name} must be in {'(0, 1]' if low_open else '[0, 1]'}, got {value}")
+
+    @classmethod
+    def from_hyperparams(cls, raw: Any) -> Curriculum | None:
+        """The curriculum of the YAML's ``curriculum:`` entry (``None``: no curriculum).
+
+        Raises:
+            ValueError: For a malformed entry, naming the key.
+        """
+        if raw is None:
+            return None
+        if not isinstance(raw, dict) or set(raw) != {"start", "until"}:
+            raise ValueError(f"curriculum must be a mapping with keys 'start' and 'until', got {raw!r}")
+        return cls(start=raw["start"], until=raw["until"])
+
+    def scale(self, step: int, timesteps: int) -> float:
+        """The initial-state scale at ``step`` of a run of ``timesteps`` steps."""
+        progress = min(1.0, step / max(1.0, self.until * timesteps))
+        return self.start + (1.0 - self.start) * progress
+
+    def callback(self, timesteps: int) -> Any:
+        """An SB3 callback setting the training env's scale before each rollout."""
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        curriculum = self
+
+        class InitialStateCurriculum(BaseCallback):
+            def _on_training_start(self) -> None:
+                self._on_rollout_start()
+
+            def _on_rollout_start(self) -> None:
+                scale = curriculum.scale(self.num_timesteps, timesteps)
+                self.training_env.set_attr("initial_state_scale", scale)
+                self.logger.record("train/initial_state_scale", scale)
+
+            def _on_step(self) -> bool:
+                return True
+
+        return InitialStateCurriculum()
 
 
 def load_hyperparams(path: str | Path, env_id: str, algo: str) -> dict[str, Any]:
@@ -145,18 +245,54 @@ def learning_rate(value: float | str) -> Any:
     return float(value)
 
 
-def _atomic_save(save_fn: Any, path: Path) -> None:
-    """Write through ``save_fn(tmp_path)`` then rename, so a crash never leaves a half-written file."""
+_TMP = ".tmp-"
+# Hidden temporaries a killed run leaves: ours (".<name>.tmp-<32 hex>..."), and those of the mkstemp-based
+# writer before it (".model*.zip.<8 chars>.zip", ".vecnormalize*.pkl.<8 chars>.pkl").
+_LEFTOVER = re.compile(
+    rf"^\..+{re.escape(_TMP)}[0-9a-f]{{32}}(\.\w+)?$|^\.(model|vecnormalize)[^/]*\.(zip|pkl)\.[a-z0-9_]{{8}}\.(zip|pkl)$"
+)
+CHECKPOINT_PREFIX = "steps_"
+
+
+def _tmp_path(path: Path) -> Path:
+    """A hidden, unique sibling of ``path`` with the same suffix (SB3 appends ".zip" to a name without it)."""
+    return path.with_name(f".{path.name}{_TMP}{uuid.uuid4().hex}{path.suffix}")
+
+
+def _atomic_save(save_fn: Callable[[str], Any], path: Path) -> None:
+    """Write through ``save_fn(tmp_path)`` then rename, so a crash never leaves a half-written file.
+
+    ``save_fn`` creates the temporary file itself (no ``mkstemp``, whose mode 0600 would stick to the file),
+    so the file gets the umask's permissions like any other.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
+    tmp = _tmp_path(path)
     try:
-        save_fn(tmp)
-        # SB3 appends ".zip" when the name lacks it; the suffix above keeps it.
+        save_fn(str(tmp))
         os.replace(tmp, path)
     finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    _atomic_save(lambda tmp: Path(tmp).write_text(text), path)
+
+
+def _remove_leftovers(out: Path) -> list[Path]:
+    """Remove the hidden temporary files and checkpoint directories that a killed run left in ``out``."""
+    removed = []
+    for directory in (out, out / "checkpoints"):
+        if not directory.is_dir():
+            continue
+        for p in directory.iterdir():
+            if _LEFTOVER.match(p.name):
+                if p.is_dir() and not p.is_symlink():
+                    shutil.rmtree(p)
+                else:
+                    p.unlink()
+                removed.append(p)
+    return removed
 
 
 def _algo_class(algo: str) -> Any:
@@ -176,20 +312,204 @@ def _make_env(cfg: TrainConfig, n_envs: int, seed: int) -> Any:
     return VecMonitor(make_sb3_vec_env(cfg.env_id, n_envs=n_envs, seed=seed, **cfg.env_kwargs))
 
 
-def latest_checkpoint(out: Path) -> tuple[Path, Path | None] | None:
-    """The newest ``(model, vecnormalize)`` pair in ``out/checkpoints``, or ``None``."""
-    ckpts = sorted((out / "checkpoints").glob("model_*_steps.zip"), key=lambda p: int(p.stem.split("_")[1]))
-    if not ckpts:
+def _run_normalizes(out: Path) -> bool:
+    """Whether the run in ``out`` uses VecNormalize, from its ``config.yml`` (``True`` when unknown: stricter)."""
+    try:
+        config = yaml.safe_load((out / "config.yml").read_text())
+    except (OSError, yaml.YAMLError):
+        return True
+    return bool(config.get("normalize", True)) if isinstance(config, dict) else True
+
+
+def _model_steps(path: Path) -> int | None:
+    """``num_timesteps`` recorded in an SB3 model file (its ``data`` entry), or ``None`` if unreadable."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return int(json.loads(archive.read("data"))["num_timesteps"])
+    except (OSError, zipfile.BadZipFile, KeyError, ValueError, TypeError):
         return None
-    model = ckpts[-1]
-    norm = model.with_name(model.stem.replace("model_", "vecnormalize_") + ".pkl")
-    return model, (norm if norm.exists() else None)
+
+
+def latest_checkpoint(out: Path) -> tuple[Path, Path | None] | None:
+    """The newest complete ``(model, vecnormalize)`` pair of the run in ``out``, or ``None``.
+
+    Candidates are the checkpoint directories ``checkpoints/steps_<N>/``, the flat pairs
+    ``checkpoints/model_<N>_steps.zip`` + ``vecnormalize_<N>_steps.pkl`` of runs from before them, and the
+    final ``model.zip`` + ``vecnormalize.pkl``, which wins only when it is newer than every checkpoint. A model
+    without its statistics counts only for a run without VecNormalize (``config.yml``), and the second path is
+    ``None`` then: a half-written pair never resumes with fresh statistics.
+    """
+    out = Path(out)
+    normalizes = _run_normalizes(out)
+    ckpts = out / "checkpoints"
+    candidates: list[tuple[int, int, Path, Path]] = []  # (steps, precedence at a tie, model, statistics)
+    if ckpts.is_dir():
+        for p in ckpts.iterdir():
+            if p.is_dir() and re.fullmatch(rf"{CHECKPOINT_PREFIX}\d+", p.name):
+                candidates.append((int(p.name[len(CHECKPOINT_PREFIX) :]), 2, p / "model.zip", p / "vecnormalize.pkl"))
+            elif m := re.fullmatch(r"model_(\d+)_steps\.zip", p.name):
+                candidates.append((int(m[1]), 1, p, p.with_name(f"vecnormalize_{m[1]}_steps.pkl")))
+    final_steps = _model_steps(out / "model.zip") if (out / "model.zip").is_file() else None
+    if final_steps is not None:
+        candidates.append((final_steps, 0, out / "model.zip", out / "vecnormalize.pkl"))
+    for _, _, model, norm in sorted(candidates, key=lambda c: c[:2], reverse=True):
+        if not model.is_file():
+            continue
+        if norm.is_file():
+            return model, norm
+        if not normalizes:
+            return model, None
+    return None
+
+
+def _has_checkpoints(out: Path) -> bool:
+    ckpts = out / "checkpoints"
+    return ckpts.is_dir() and any(
+        re.fullmatch(rf"{CHECKPOINT_PREFIX}\d+|model_\d+_steps\.zip", p.name) for p in ckpts.iterdir()
+    )
+
+
+def save_checkpoint(model: Any, out: Path) -> Path:
+    """Save ``model`` (and its VecNormalize statistics) as the checkpoint ``out/checkpoints/steps_<N>``.
+
+    Both files go into a hidden directory that is renamed into place, so the checkpoint exists whole or not at
+    all. A checkpoint of the same step that already exists is kept (the same step is the same model: see
+    :func:`train`, which skips the periodic checkpoint where the final one follows).
+
+    Returns:
+        The checkpoint directory.
+    """
+    final = Path(out) / "checkpoints" / f"{CHECKPOINT_PREFIX}{model.num_timesteps}"
+    tmp = _tmp_path(final)
+    tmp.mkdir(parents=True)  # plain mkdir, not mkdtemp (mode 0700): the umask's permissions
+    try:
+        save_run(model, tmp)
+        if not final.exists():
+            os.rename(tmp, final)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+    return final
+
+
+def _trim_progress(path: Path, steps: int) -> list[str]:
+    """Cut SB3's ``progress.csv`` after the row of step ``steps`` (atomically); returns its column names.
+
+    The rows past the resumed step belong to the part of the run that is redone; a last line without its
+    newline (or with too few fields) was cut by a kill and goes too. A log without a step column raises
+    ``ValueError``.
+    """
+    text = path.read_text()
+    lines = text.splitlines(keepends=True)
+    if not lines or not lines[0].endswith("\n"):
+        return []
+    keys = lines[0].rstrip("\n").split(",")
+    if "time/total_timesteps" not in keys:
+        raise ValueError(f"{path}: no time/total_timesteps column; cannot resume its log (move it away)")
+    column = keys.index("time/total_timesteps")
+    kept = [lines[0]]
+    for line in lines[1:]:
+        fields = next(csv.reader([line]), [])
+        if not line.endswith("\n") or len(fields) != len(keys):
+            break
+        try:
+            if fields[column] != "" and float(fields[column]) > steps:
+                break
+        except ValueError:  # a damaged row: the log is kept up to it
+            break
+        kept.append(line)
+    if len(kept) < len(lines):
+        _atomic_write_text(path, "".join(kept))
+    return keys
+
+
+def _evaluation_history(path: Path, steps: int) -> dict[str, list[Any]]:
+    """The entries of SB3's ``evaluations.npz`` up to step ``steps``, as EvalCallback's lists."""
+    try:
+        with np.load(path) as data:
+            keep = np.asarray(data["timesteps"]) <= steps
+            history = {"timesteps": [int(t) for t in np.asarray(data["timesteps"])[keep]]}
+            for key in ("results", "ep_lengths", "successes"):
+                if key in data.files:
+                    history[key] = np.asarray(data[key])[keep].tolist()
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as exc:
+        raise ValueError(f"{path}: unreadable evaluation record ({exc}); move it away to resume") from exc
+    return history
+
+
+def _check_same_run(out: Path, cfg: TrainConfig, normalize: Any) -> None:
+    """Raise ``ValueError`` where a resume would continue the run in ``out`` with other settings.
+
+    A resume without ``--params`` of a run trained with it would otherwise train the model on another airframe
+    and overwrite ``config.yml`` with the wrong env kwargs.
+    """
+    path = out / "config.yml"
+    if not path.is_file():
+        return  # a run killed before its config was written: nothing to compare
+    previous = _read_config(path)
+    # compared as YAML stores them (tuples become lists)
+    current = yaml.safe_load(
+        yaml.safe_dump({"algo": cfg.algo, "env_id": cfg.env_id, "env_kwargs": cfg.env_kwargs, "normalize": normalize})
+    )
+    for key, value in current.items():
+        if key not in previous:
+            continue
+        before = (previous[key] or {}) if key == "env_kwargs" else previous[key]  # older runs wrote None
+        if before != value:
+            raise ValueError(
+                f"--resume: {path} has {key}={previous[key]!r}, but this run asks for {value!r}; "
+                "resume with the run's settings or train into another directory"
+            )
+
+
+def _read_config(path: Path) -> dict[str, Any]:
+    """A run's ``config.yml`` as a mapping with a valid ``algo``; ``ValueError`` naming the file otherwise."""
+    try:
+        config = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not valid YAML ({' '.join(str(exc).split())})") from exc
+    if not isinstance(config, dict):
+        raise ValueError(f"{path}: expected a mapping of run settings, got {type(config).__name__}")
+    if "algo" not in config:
+        raise ValueError(f"{path}: no 'algo' entry (one of {list(ALGOS)})")
+    if config["algo"] not in ALGOS:
+        raise ValueError(f"{path}: algo must be one of {list(ALGOS)}, got {config['algo']!r}")
+    return config
+
+
+@contextlib.contextmanager
+def _sigint_sets(flag: threading.Event) -> Iterator[None]:
+    """While inside, the first SIGINT sets ``flag`` instead of raising; a second one raises at once.
+
+    Only in the main thread (the only one that receives signals), and not where SIGINT is ignored.
+    """
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or previous in (signal.SIG_IGN, None):
+        yield
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        flag.set()
+        signal.signal(signal.SIGINT, previous)
+
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def train(cfg: TrainConfig) -> Path:
-    """Train (or resume) an agent; returns the run directory. See the module docstring for its contents."""
+    """Train (or resume) an agent; returns the run directory. See the module docstring for its contents.
+
+    Raises:
+        ValueError: For an unknown env id or algo, a resume with another algo, env id or env kwargs than the
+            run's, or a fresh run into a directory that holds checkpoints.
+        FileNotFoundError: For ``resume`` where ``out`` holds no complete checkpoint and no final model.
+        KeyboardInterrupt: On SIGINT, after saving a checkpoint (the message names it).
+    """
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
-    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.logger import CSVOutputFormat, Logger, make_output_format
     from stable_baselines3.common.noise import NormalActionNoise
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -201,23 +521,33 @@ def train(cfg: TrainConfig) -> Path:
     torch.set_num_threads(max(1, cfg.threads))
     hp = dict(cfg.hyperparams)
     out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
     normalize = hp.pop("normalize", True)
     norm_kwargs = normalize if isinstance(normalize, dict) else {}
     action_noise = hp.pop("action_noise", None)
     eval_freq = int(hp.pop("eval_freq", 20_000))
     checkpoint_freq = int(hp.pop("checkpoint_freq", 50_000))
     policy = hp.pop("policy", "MlpPolicy")
-    # env keyword arguments from the YAML (e.g. reward weights), overridden by the command line's
-    cfg.env_kwargs = dict(hp.pop("env_kwargs", None) or {}) | cfg.env_kwargs
+    curriculum = Curriculum.from_hyperparams(hp.pop("curriculum", None))
+    # env keyword arguments from the YAML (e.g. reward weights), overridden by the command line's; a copy of
+    # the config, so the caller's object stays as it was given
+    cfg = dataclasses.replace(cfg, env_kwargs=dict(hp.pop("env_kwargs", None) or {}) | dict(cfg.env_kwargs))
     hp.pop("n_timesteps", None)
     hp.pop("n_envs", None)
 
+    out.mkdir(parents=True, exist_ok=True)
+    _remove_leftovers(out)
+    resume_from = None
+    if cfg.resume:
+        resume_from = latest_checkpoint(out)
+        if resume_from is None:
+            raise FileNotFoundError(f"--resume: no complete checkpoint and no final model in {out}")
+        _check_same_run(out, cfg, normalize)
+    elif _has_checkpoints(out):
+        raise ValueError(
+            f"{out} holds checkpoints of an earlier run: resume it (--resume) or train into another directory"
+        )
     venv = _make_env(cfg, cfg.n_envs, cfg.seed)
     eval_env = _make_env(cfg, 8, cfg.seed + 1_000_000)
-    resume_from = latest_checkpoint(out) if cfg.resume else None
-    if cfg.resume and resume_from is None:
-        raise FileNotFoundError(f"--resume: no checkpoint in {out / 'checkpoints'}")
     if normalize:
         if resume_from is not None and resume_from[1] is not None:
             venv = VecNormalize.load(str(resume_from[1]), venv)
@@ -243,25 +573,53 @@ def train(cfg: TrainConfig) -> Path:
             policy_kwargs=_policy_kwargs(hp.get("policy_kwargs")),
             **kwargs,
         )
-    if resume_from is not None and (out / "progress.csv").exists():
-        k = len(list(out.glob("progress.*.csv")))
-        (out / "progress.csv").rename(out / f"progress.{k}.csv")  # SB3's CSV logger would overwrite it
-    model.set_logger(configure(str(out), ["csv", "tensorboard", "stdout"] if model.verbose else ["csv", "tensorboard"]))
+    resumed_at = model.num_timesteps if resume_from is not None else None
+    progress = out / "progress.csv"
+    keys = _trim_progress(progress, resumed_at) if resumed_at is not None and progress.is_file() else []
+
+    class AppendingCSV(CSVOutputFormat):
+        """SB3's CSV log continuing the resumed run's file (SB3 opens it with "w+", which would erase it)."""
+
+        def __init__(self) -> None:
+            self.file = progress.open("r+")
+            self.file.seek(0, os.SEEK_END)
+            self.keys, self.separator, self.quotechar = list(keys), ",", '"'
+
+    formats = [AppendingCSV() if keys else CSVOutputFormat(str(progress)), make_output_format("tensorboard", str(out))]
+    if model.verbose:
+        formats.append(make_output_format("stdout", str(out)))
+    model.set_logger(Logger(str(out), formats))
+
+    interrupted = threading.Event()
+    HarnessProgress = _harness_progress_callback()
 
     class Checkpoint(BaseCallback):
-        """Atomic model + normalisation snapshots every ``checkpoint_freq`` steps (for --resume)."""
+        """Checkpoints every ``checkpoint_freq`` steps (for --resume); stops training after a SIGINT."""
 
         def __init__(self) -> None:
             super().__init__()
             self.next_at = (model.num_timesteps // checkpoint_freq + 1) * checkpoint_freq
 
         def _on_step(self) -> bool:
-            if self.num_timesteps >= self.next_at:
-                self.next_at += checkpoint_freq
-                save_run(model, out / "checkpoints", tag=f"{self.num_timesteps}_steps")
+            if interrupted.is_set():
+                return False  # the checkpoint follows once learn() has returned
+            # At the last step the final checkpoint follows, with the update that comes after this call.
+            if self.next_at <= self.num_timesteps < cfg.timesteps:
+                self.next_at = (self.num_timesteps // checkpoint_freq + 1) * checkpoint_freq
+                save_checkpoint(model, out)
             return True
 
-    evaluator = EvalCallback(
+    class Evaluation(EvalCallback):
+        """SB3's periodic evaluation, continuing a resumed run's record and replacing the file atomically."""
+
+        def _on_step(self) -> bool:
+            done = len(self.evaluations_timesteps)
+            result = super()._on_step()
+            if len(self.evaluations_timesteps) > done:  # np.savez wrote the record to the temporary name
+                os.replace(self.log_path, out / "evaluations.npz")
+            return result
+
+    evaluator = Evaluation(
         eval_env,
         n_eval_episodes=8,
         eval_freq=max(1, eval_freq // cfg.n_envs),
@@ -270,6 +628,13 @@ def train(cfg: TrainConfig) -> Path:
         deterministic=True,
         verbose=0,
     )
+    evaluator.log_path = str(_tmp_path(out / "evaluations.npz"))
+    if resumed_at is not None and (out / "evaluations.npz").is_file():
+        history = _evaluation_history(out / "evaluations.npz", resumed_at)
+        evaluator.evaluations_timesteps = history["timesteps"]
+        evaluator.evaluations_results = history.get("results", [])
+        evaluator.evaluations_length = history.get("ep_lengths", [])
+        evaluator.evaluations_successes = history.get("successes", [])
     config = {
         "algo": cfg.algo,
         "env_id": cfg.env_id,
@@ -281,17 +646,33 @@ def train(cfg: TrainConfig) -> Path:
         "action_noise": action_noise,
         "policy": policy,
         "hyperparams": hp,
+        "curriculum": dataclasses.asdict(curriculum) if curriculum else None,
     }
-    (out / "config.yml").write_text(yaml.safe_dump(config, sort_keys=False))
+    _atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
     with (out / "command.txt").open("a") as fh:
         fh.write(" ".join(shlex.quote(a) for a in sys.argv) + "\n")
     remaining = max(0, cfg.timesteps - model.num_timesteps)
-    model.learn(
-        total_timesteps=remaining,
-        callback=CallbackList([Checkpoint(), evaluator]),
-        reset_num_timesteps=resume_from is None,
-        progress_bar=cfg.progress_bar,
-    )
+    if remaining > 0:
+        # it would describe the model this run replaces (and would mark an unfinished run as finished)
+        (out / "evaluation.json").unlink(missing_ok=True)
+        with _sigint_sets(interrupted):
+            model.learn(
+                total_timesteps=remaining,
+                callback=CallbackList(
+                    ([curriculum.callback(cfg.timesteps)] if curriculum else [])
+                    + [Checkpoint(), evaluator, HarnessProgress(cfg.env_id, cfg.env_kwargs, eval_freq)]
+                ),
+                reset_num_timesteps=resume_from is None,
+                progress_bar=cfg.progress_bar,
+            )
+    model.logger.close()  # flushes the tensorboard events
+    checkpoint = save_checkpoint(model, out)
+    if interrupted.is_set():
+        venv.close()
+        eval_env.close()
+        raise KeyboardInterrupt(
+            f"interrupted at step {model.num_timesteps}: saved the checkpoint {checkpoint} (continue with --resume)"
+        )
     save_run(model, out)
     plot_learning_curve(out)
     venv.close()
@@ -301,35 +682,85 @@ def train(cfg: TrainConfig) -> Path:
     return out
 
 
+#: Episodes (reset seeds 10000..) of the harness evaluation logged during training; the final record uses more.
+PROGRESS_EPISODES = 8
+
+
+def _harness_progress_callback() -> type:
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    class HarnessProgress(BaseCallback):
+        """Every ``eval_freq`` steps, the harness's precision metrics of the current policy into ``progress.csv``.
+
+        SB3's EvalCallback logs only the mean return, which does not say whether an agent is 1 cm or 5 cm off.
+        This logs ``eval/success``, ``eval/strict_success``, ``eval/final_position_error`` (median over the
+        episodes) and ``eval/final_attitude_error`` (median) on :data:`PROGRESS_EPISODES` fixed episodes, so the
+        time to reach a precision target can be read from the learning curve (``time/time_elapsed``).
+        """
+
+        def __init__(self, env_id: str, env_kwargs: dict[str, Any], every: int) -> None:
+            super().__init__()
+            self.env_id, self.env_kwargs, self.every = env_id, env_kwargs, max(1, int(every))
+            self.next_at = 0
+
+        def _on_training_start(self) -> None:
+            self.next_at = (self.num_timesteps // self.every + 1) * self.every
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps < self.next_at:
+                return True
+            self.next_at = (self.num_timesteps // self.every + 1) * self.every
+            from rwvtol_gym.evaluation import aggregate, evaluate
+
+            venv = self.model.get_env()
+            norm = venv if isinstance(venv, VecNormalize) else None
+            agent = AgentPolicy(self.model, *((norm.obs_rms, norm.clip_obs, norm.epsilon) if norm else ()))
+            seeds = list(range(10_000, 10_000 + PROGRESS_EPISODES))
+            agg = aggregate(evaluate(agent, self.env_id, seeds, env_kwargs=self.env_kwargs))
+            self.logger.record("eval/success", agg["success_rate"])
+            self.logger.record("eval/strict_success", agg["strict_success_rate"])
+            self.logger.record("eval/final_position_error", agg["final_position_error"]["median"])
+            self.logger.record("eval/final_attitude_error", agg["final_attitude_error"]["median"])
+            return True
+
+    return HarnessProgress
+
+
 def write_evaluation(run_dir: str | Path, episodes: int = 20) -> dict[str, Any]:
     """Score a run's agent with the harness on seeds 10000.. and write ``evaluation.json`` (returned).
 
-    The env gets the run's ``env_kwargs`` (e.g. its disturbances), as in training.
+    The env gets the run's ``env_kwargs`` (e.g. its disturbances), as in training. Undefined metrics (a settle
+    time that never came) are ``NaN`` in the returned record and ``null`` in the file.
     """
+    from rwvtol_gym.evaluate import json_text
     from rwvtol_gym.evaluation import aggregate, evaluate, metrics_to_dicts
 
     run_dir = Path(run_dir)
     agent = load_agent(run_dir)
-    config = yaml.safe_load((run_dir / "config.yml").read_text())
     seeds = list(range(10_000, 10_000 + episodes))
-    metrics = evaluate(agent, config["env_id"], seeds, env_kwargs=config.get("env_kwargs") or {})
-    record = {"env_id": config["env_id"], "seeds": seeds, "deterministic": True}
-    record |= {"timesteps": int(agent.model.num_timesteps), "env_kwargs": config.get("env_kwargs") or {}}
+    metrics = evaluate(agent, agent.env_id, seeds, env_kwargs=agent.env_kwargs)
+    record = {"env_id": agent.env_id, "seeds": seeds, "deterministic": True}
+    record |= {"timesteps": int(agent.model.num_timesteps), "env_kwargs": agent.env_kwargs}
     record |= {"aggregate": aggregate(metrics), "episodes": metrics_to_dicts(metrics)}
-    (run_dir / "evaluation.json").write_text(json.dumps(record, indent=2))
+    _atomic_write_text(run_dir / "evaluation.json", json_text(record, indent=2))
     return record
 
 
 def save_run(model: Any, directory: Path, tag: str | None = None) -> None:
-    """Save the model and (if any) its VecNormalize statistics atomically into ``directory``."""
+    """Save the model and (if any) its VecNormalize statistics atomically into ``directory``.
+
+    The statistics first, the model last: a kill in between leaves the older ``model.zip`` (short of the run's
+    steps, so the run resumes from its final checkpoint), never a new model beside older statistics.
+    """
     from stable_baselines3.common.vec_env import VecNormalize
 
-    name = "model.zip" if tag is None else f"model_{tag}.zip"
-    _atomic_save(model.save, directory / name)
     venv = model.get_env()
     if isinstance(venv, VecNormalize):
         norm = "vecnormalize.pkl" if tag is None else f"vecnormalize_{tag}.pkl"
         _atomic_save(venv.save, directory / norm)
+    name = "model.zip" if tag is None else f"model_{tag}.zip"
+    _atomic_save(model.save, directory / name)
 
 
 def plot_learning_curve(out: Path) -> Path | None:
@@ -359,7 +790,7 @@ def plot_learning_curve(out: Path) -> Path | None:
     ax.set_ylabel("mean episode return")
     ax.grid(True, alpha=0.3)
     path = out / "learning_curve.png"
-    fig.savefig(path, dpi=100, bbox_inches="tight")
+    _atomic_save(lambda tmp: fig.savefig(tmp, dpi=100, bbox_inches="tight"), path)
     plt.close(fig)
     return path
 
@@ -372,13 +803,33 @@ class AgentPolicy:
         obs_rms: VecNormalize's observation statistics (``None``: no normalisation).
         clip_obs: VecNormalize's observation clip.
         epsilon: VecNormalize's epsilon.
+        env_id: The env the agent was trained on (:func:`load_agent` sets it from ``config.yml``).
+        env_kwargs: That env's keyword arguments in training, so that ``gym.make(agent.env_id,
+            **agent.env_kwargs)`` is the training env (e.g. its disturbances or reward weights).
+        source: The model file, named in errors.
+
+    Attributes:
+        env_id: As given (``None`` when unknown).
+        env_kwargs: As given (``{}`` when unknown).
     """
 
-    def __init__(self, model: Any, obs_rms: Any = None, clip_obs: float = 10.0, epsilon: float = 1e-8) -> None:
+    def __init__(
+        self,
+        model: Any,
+        obs_rms: Any = None,
+        clip_obs: float = 10.0,
+        epsilon: float = 1e-8,
+        env_id: str | None = None,
+        env_kwargs: dict[str, Any] | None = None,
+        source: str | Path | None = None,
+    ) -> None:
         self.model = model
         self.obs_rms = obs_rms
         self.clip_obs = clip_obs
         self.epsilon = epsilon
+        self.env_id = env_id
+        self.env_kwargs = dict(env_kwargs or {})
+        self.source = source
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """Observations as the agent saw them in training."""
@@ -390,9 +841,22 @@ class AgentPolicy:
     def predict(
         self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
     ) -> tuple[np.ndarray, Any]:
-        """SB3's ``predict`` on raw env observations."""
+        """SB3's ``predict`` on raw env observations.
+
+        Raises:
+            ValueError: For observations of another width than the agent's (an agent of another vehicle),
+                naming the model file and both shapes.
+        """
+        observation = np.asarray(observation)
+        expected = tuple(self.model.observation_space.shape)
+        if observation.shape[observation.ndim - len(expected) :] != expected:
+            trained = f" ({self.env_id})" if self.env_id else ""
+            raise ValueError(
+                f"{self.source or 'agent'}: the agent{trained} takes observations of shape {expected} "
+                f"(or a batch of them), got shape {observation.shape}: an env of another vehicle?"
+            )
         return self.model.predict(
-            self.normalize(np.asarray(observation)),
+            self.normalize(observation),
             state=state,
             episode_start=episode_start,
             deterministic=deterministic,
@@ -400,34 +864,63 @@ class AgentPolicy:
 
 
 def load_agent(run_dir: str | Path) -> AgentPolicy:
-    """Load a trained agent from a run directory (``model.zip`` and, if present, ``vecnormalize.pkl``).
+    """Load a trained agent from a run directory (``model.zip``, ``config.yml`` and ``vecnormalize.pkl``).
+
+    The agent carries its training env: ``gym.make(agent.env_id, **agent.env_kwargs)`` makes it (the run's
+    ``env_id`` and ``env_kwargs`` from ``config.yml``).
 
     Raises:
-        FileNotFoundError: If ``model.zip`` (or ``config.yml``) is missing, naming the file.
-        ValueError: If a file is corrupt, naming the file.
+        FileNotFoundError: If ``model.zip``, ``config.yml`` (or, for a run that normalised, ``vecnormalize.pkl``)
+            is missing, naming the file.
+        ValueError: If a file is corrupt or the files do not belong together (a model whose spaces are not
+            those of the config's env, statistics of another width), naming the file and the problem.
     """
     import pickle
-    import zipfile
 
     run_dir = Path(run_dir)
     model_path, config_path = run_dir / "model.zip", run_dir / "config.yml"
     for p in (model_path, config_path):
         if not p.is_file():
             raise FileNotFoundError(f"agent file not found: {p}")
-    config = yaml.safe_load(config_path.read_text())
+    config = _read_config(config_path)
+    env_id, env_kwargs = config.get("env_id"), config.get("env_kwargs") or {}
+    if env_id not in gym.registry:
+        raise ValueError(f"{config_path}: env_id {env_id!r} is not a registered env id")
+    if not isinstance(env_kwargs, dict):
+        raise ValueError(f"{config_path}: env_kwargs must be a mapping, got {env_kwargs!r}")
     Algo = _algo_class(config["algo"])
     try:
         model = Algo.load(str(model_path), device="cpu")
-    except (zipfile.BadZipFile, KeyError, ValueError, EOFError, RuntimeError) as exc:
-        raise ValueError(f"corrupt agent model file {model_path}: {exc}") from exc
-    norm_path = run_dir / "vecnormalize.pkl"
+    except Exception as exc:  # a damaged zip fails anywhere in SB3's, torch's or pickle's code
+        raise ValueError(f"corrupt agent model file {model_path}: {type(exc).__name__}: {exc}") from exc
+    try:
+        env = gym.make(env_id, **env_kwargs)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{config_path}: {env_id} rejects the run's env_kwargs {env_kwargs!r}: {exc}") from exc
+    spaces = {"observation": env.observation_space.shape, "action": env.action_space.shape}
+    env.close()
+    for kind, shape in spaces.items():
+        trained = getattr(model, f"{kind}_space").shape
+        if trained != shape:
+            raise ValueError(
+                f"{model_path}: the model's {kind} shape {trained} is not {shape} of {env_id} "
+                f"(the env of {config_path}): the files are from different runs"
+            )
+    agent = {"env_id": env_id, "env_kwargs": env_kwargs, "source": model_path}
     if not config.get("normalize", True):
-        return AgentPolicy(model)
+        return AgentPolicy(model, **agent)
+    norm_path = run_dir / "vecnormalize.pkl"
     if not norm_path.is_file():
         raise FileNotFoundError(f"agent file not found: {norm_path} (the run used VecNormalize)")
     try:
         with norm_path.open("rb") as fh:
             norm = pickle.load(fh)
-    except (pickle.UnpicklingError, EOFError, AttributeError, ValueError) as exc:
-        raise ValueError(f"corrupt normalisation file {norm_path}: {exc}") from exc
-    return AgentPolicy(model, norm.obs_rms, norm.clip_obs, norm.epsilon)
+        obs_rms, clip_obs, epsilon = norm.obs_rms, norm.clip_obs, norm.epsilon
+    except Exception as exc:  # unpickling damaged bytes can raise almost anything
+        raise ValueError(f"corrupt normalisation file {norm_path}: {type(exc).__name__}: {exc}") from exc
+    if np.shape(obs_rms.mean) != spaces["observation"]:
+        raise ValueError(
+            f"{norm_path}: statistics of observations of shape {np.shape(obs_rms.mean)}, but {model_path} takes "
+            f"{spaces['observation']}: the files are from different runs"
+        )
+    return AgentPolicy(model, obs_rms, clip_obs, epsilon, **agent)

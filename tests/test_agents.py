@@ -1,6 +1,6 @@
 """The shipped agents load and reproduce their recorded evaluation (an honest check of the files, not training).
 
-Each ``agents/<algo>/<env id>/evaluation.json`` was written by ``train.py`` from the harness on seeds
+Each ``agents/<algo>/<env id>/seed-<k>/evaluation.json`` was written by ``train.py`` from the harness on seeds
 10000.. ; re-running those seeds must give the same outcome: the same success and failure flags and final
 position errors within 1 % (deterministic actions; the tolerance absorbs floating-point differences between
 builds). All recorded seeds run in one batch, as in the record: torch's batched matmul can round differently
@@ -17,10 +17,10 @@ from rwvtol_gym.evaluation import evaluate
 from rwvtol_gym.training import load_agent
 
 AGENTS = Path(__file__).resolve().parent.parent / "agents"
-RUNS = sorted(p.parent for p in AGENTS.glob("*/rwvtol/*/model.zip"))
+RUNS = sorted(p.parent for p in AGENTS.glob("*/rwvtol/*/seed-*/model.zip"))
 
 
-@pytest.mark.parametrize("run", RUNS, ids=[f"{r.parent.parent.name}:{r.name}" for r in RUNS])
+@pytest.mark.parametrize("run", RUNS, ids=[f"{r.parent.parent.parent.name}:{r.parent.name}:{r.name}" for r in RUNS])
 def test_shipped_agent_reproduces_its_record(run):
     record = json.loads((run / "evaluation.json").read_text())
     agent = load_agent(run)
@@ -37,5 +37,5 @@ def test_shipped_agent_reproduces_its_record(run):
 def test_every_env_ships_a_ppo_agent():
     import rwvtol_gym
 
-    shipped = {f"rwvtol/{r.name}" for r in RUNS if r.parent.parent.name == "ppo"}
+    shipped = {f"rwvtol/{r.parent.name}" for r in RUNS if r.parent.parent.parent.name == "ppo"}
     assert shipped == set(rwvtol_gym.ENV_IDS)

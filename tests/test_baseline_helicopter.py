@@ -38,7 +38,7 @@ def test_designed_gains_place_documented_poles(name):
 
 
 def test_xcell60_designed_gains_equal_physics_md_figures():
-    """PHYSICS.md §1 (NED): K1 = (−0.8318, 0.5135, 11.7532, 3.0942), K2 = (0.4404, −1.329, 6.2589, 1.7143),
+    """docs/physics.md §1 (NED): K1 = (−0.8318, 0.5135, 11.7532, 3.0942), K2 = (0.4404, −1.329, 6.2589, 1.7143),
     K3 = (−16.4, −15.04), K4 = J_zz·(2, 3) for Q = 9.56, hub 0.235 m above, drag at the hub."""
     K = to_ned(hb.design_gains(XCELL))
     np.testing.assert_allclose(K["longitudinal"], [-0.8318, 0.5135, 11.7532, 3.0942], atol=3e-4)
@@ -78,11 +78,11 @@ def test_report_k3_stabilises_only_in_the_ned_reading():
 
 # ----- the report's linear closed loop -----
 def test_linear_closed_loop_from_report_ic():
-    """PHYSICS.md §1: x, y, θ, φ < 3e−4 by 10 s; z(10 s) = 0.273, z(60 s) = 0.150 (NED sign).
+    """docs/physics.md §1: x, y, θ, φ < 3e−4 by 10 s; z(10 s) = 0.273, z(60 s) = 0.150 (NED sign).
 
     The altitude closed loop is the two-pole system with poles λ1, λ2, so from (z0, 0):
-    z(t) = z0 (λ1 e^{λ2 t} − λ2 e^{λ1 t}) / (λ1 − λ2); the run must equal it to rounding, and PHYSICS.md's
-    3-figure values to half a unit in the last figure.
+    z(t) = z0 (λ1 e^{λ2 t} − λ2 e^{λ1 t}) / (λ1 − λ2); the run must equal it to rounding, and the 3-figure
+    values of docs/physics.md §1 to half a unit in the last figure.
     """
     t, lin = hb.simulate_linear(REPORT, hb.report_gains(), 60.0)  # 1 ms exact discretisation
     k10 = round(10.0 / 1e-3)
@@ -170,8 +170,8 @@ def test_reproduce_report_numbers_and_figures(reproduction):
 
 
 def test_nonlinear_xcell60_converges_from_report_ic(reproduction):
-    """PHYSICS.md: < 1e−4 by 10 s, peak flapping 0.113 rad (a model without reaction torque, tail side force
-    or trim roll). Here: position 2.2e−4 m, attitude 1.7e−5 rad, peak flapping 0.112 rad."""
+    """A review (docs/physics.md §9): < 1e−4 by 10 s, peak flapping 0.113 rad (a model without reaction torque,
+    tail side force or trim roll). Here: position 2.2e−4 m, attitude 1.7e−5 rad, peak flapping 0.112 rad."""
     _, r = reproduction
     assert r["xcell60_position_error_10s"] < 1e-3
     assert r["xcell60_attitude_error_10s"] < 1e-3

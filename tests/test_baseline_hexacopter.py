@@ -1,4 +1,4 @@
-"""The report's hexacopter controller (§4.1) against the closed-loop figures of PHYSICS.md §2."""
+"""The report's hexacopter controller (§4.1) against the closed-loop figures of docs/physics.md §2."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from rwvtol_gym.vehicles import hexacopter as hx
 REPORT = hx.PRESETS["report"]
 FIREFLY = hx.PRESETS["firefly"]
 FIREFLY_NO_LAG = dataclasses.replace(FIREFLY, motor_time_constant=0.0)
-H = 1e-3  # the report's control and RK4 step used by PHYSICS.md (zero-order hold)
+H = 1e-3  # the report's control and RK4 step used in docs/physics.md §2 (zero-order hold)
 
 
 def _e_z_analytic(t: np.ndarray, e0: float) -> np.ndarray:
@@ -41,14 +41,14 @@ def test_report_gains_and_their_poles() -> None:
     g = bh.report_gains()
     assert (g.kp_z, g.kd_z) == (0.1, 1.0)
     assert g.kp_attitude == g.kd_attitude == (0.01, 0.01, 0.01)
-    # PHYSICS.md §2: height error poles −0.113, −0.887; attitude s² + 1.136 s + 1.136 on I = 8.8e−3.
+    # docs/physics.md §2: height error poles −0.113, −0.887; attitude s² + 1.136 s + 1.136 on I = 8.8e−3.
     np.testing.assert_allclose(np.sort(bh.REPORT_Z_POLES.real), [-0.8873, -0.1127], atol=1e-4)
     np.testing.assert_allclose(np.abs(bh.REPORT_ATTITUDE_POLES) ** 2, 0.01 / 8.8e-3, rtol=1e-12)
     np.testing.assert_allclose(-2 * bh.REPORT_ATTITUDE_POLES.real, 0.01 / 8.8e-3, rtol=1e-12)
 
 
 def test_design_gains_transplant_the_report_loop() -> None:
-    """design_gains(report) = the report's gains; on the Firefly Kp = Kd = 1.136·I_ii (PHYSICS.md §2)."""
+    """design_gains(report) = the report's gains; on the Firefly Kp = Kd = 1.136·I_ii (docs/physics.md §2)."""
     g_rep, g_d = bh.report_gains(), bh.design_gains(REPORT)
     np.testing.assert_allclose([g_d.kp_z, g_d.kd_z], [g_rep.kp_z, g_rep.kd_z], rtol=1e-12)
     np.testing.assert_allclose(g_d.kp_attitude, g_rep.kp_attitude, rtol=1e-12)
@@ -100,7 +100,7 @@ def test_report_position_loop_is_stable_around_the_report_attitude_loop() -> Non
 # ----------------------------------------------------------------------------------------------------------------
 # The report's closed loop
 def test_report_euler_angles_converge(report_run: Any) -> None:
-    """PHYSICS.md §2: η 0.5 → (−0.018, −0.028, −0.016) at 5 s, ~1.6e−3 (θ, largest) at 10 s, ~0 by 20 s."""
+    """docs/physics.md §2: η 0.5 → (−0.018, −0.028, −0.016) at 5 s, ~1.6e−3 (θ, largest) at 10 s, ~0 by 20 s."""
     tr, eta, _ = report_run
     k5, k10 = int(round(5.0 / H)), int(round(10.0 / H))
     np.testing.assert_allclose(eta[k5, 0], [-0.018, -0.028, -0.016], atol=1.5e-3)  # measured −0.0189, −0.0274, −0.0161
@@ -111,7 +111,7 @@ def test_report_euler_angles_converge(report_run: Any) -> None:
 
 
 def test_report_rotor_speeds(report_run: Any) -> None:
-    """PHYSICS.md §2: rotor speeds ≤ 556 rad/s (peak at the start, from the 0.5 rad attitude error)."""
+    """docs/physics.md §2: rotor speeds ≤ 556 rad/s (peak at the start, from the 0.5 rad attitude error)."""
     tr, _, _ = report_run
     assert 550.0 < np.max(tr.inputs[:, 0]) < 556.5  # measured 556.07
     assert np.min(tr.inputs[:, 0]) > 0.0  # never saturated at 0 either
@@ -133,7 +133,7 @@ def test_report_z_error_is_at_discretisation_level(report_run: Any) -> None:
 
 
 def test_report_z_error_poles_first_20s(report_run: Any) -> None:
-    """From z0 = 1.5: e_z(10, 20 s) ≈ 0.1855, 0.0601 analytically (PHYSICS simulated 0.1855, 0.0606).
+    """From z0 = 1.5: e_z(10, 20 s) ≈ 0.1855, 0.0601 analytically (docs/physics.md §2: simulated 0.1855, 0.0606).
 
     Tolerance 1e−3 ≈ the 0.86·h zero-order-hold error at h = 1 ms that rides on the exponential decay.
     """
@@ -160,7 +160,7 @@ def test_report_z_error_poles_20_to_40s(report_run: Any) -> None:
 
 
 def test_firefly_with_scaled_gains() -> None:
-    """PHYSICS.md §2: the Firefly with Kp = Kd = 1.136·I_ii brings η from 0.5 to |η| < 1.4e−3 by 10 s.
+    """docs/physics.md §2: the Firefly with Kp = Kd = 1.136·I_ii brings η from 0.5 to |η| < 1.4e−3 by 10 s.
 
     Measured 1.406e−3 (φ) at exactly 10 s, the lightly damped (ζ = 0.53) decay e^(−0.568 t) being at a crest
     there; the 1.45e−3 bound rejects the unscaled gains (ψ ≈ 0.02 at 60 s).
@@ -411,5 +411,7 @@ def test_reproduce_report_writes_figures_and_numbers(tmp_path: Any) -> None:
     assert r["report"]["max_rotor_speed"] < 556.5
     assert r["report"]["max_abs_ez"] < 0.92e-3
     assert max(abs(e) for e in r["firefly_no_lag"]["euler_10s"]) < 1.45e-3
-    assert abs(r["firefly_report_gains_psi_60s"]) > 5e-3  # the unscaled gains are far slower
+    # The unscaled gains are far slower: after 60 s their yaw error is still over twice the designed gains' at
+    # 10 s (measured 2.1e−3 against 6.2e−4 rad with I_zz = I_xx + I_yy; 2.1e−2 with RotorS's invalid I_zz).
+    assert abs(r["firefly_report_gains_psi_60s"]) > 2.0 * abs(r["firefly_no_lag"]["euler_10s"][2])
     assert r["hover"]["position_error_10s"] < 0.05

@@ -1,4 +1,4 @@
-"""DFL tracking controller of the tilting quadrotor (report §4.3, PHYSICS.md §3 Baseline)."""
+"""DFL tracking controller of the tilting quadrotor (report §4.3, docs/physics.md §3 Baseline)."""
 
 import numpy as np
 import pytest
@@ -100,7 +100,7 @@ def test_tracking_converges_with_stable_gains(realistic_continuous):
     last = run.t >= 20.0
     assert run.position_error[last].max() < 1e-3  # measured 3.5e−8 m
     assert run.attitude_error[last].max() < 1e-3  # measured 4.6e−6 rad
-    # PHYSICS.md §3 at 1 ms: 2.5e−11 m / 2e−8 rad at 30 s; measured at 10 ms: 1.7e−10 m / 2.6e−8 rad.
+    # docs/physics.md §3 at 1 ms: 2.64e−11 m / 2.59e−8 rad at 30 s; measured at 10 ms: 1.7e−10 m / 2.6e−8 rad.
     assert run.position_error[-1] < 1e-9
     assert run.attitude_error[-1] < 1e-7
     assert not np.any(run.saturated)
@@ -110,7 +110,7 @@ def test_realistic_actuation_envelope(realistic_continuous):
     run = realistic_continuous
     alpha = tq.tilt_angles(run.states)
     speeds = np.sqrt(np.abs(run.w))
-    # PHYSICS.md §3: |Δα| ≤ 0.55 rad (0.24 with the column-scaled pseudo-inverse), |α̇| ≤ 1.67 rad/s,
+    # docs/physics.md §3, §9: |Δα| ≤ 0.55 rad (0.24 with the column-scaled pseudo-inverse), |α̇| ≤ 1.67 rad/s,
     # ω̄ ∈ [560, 650]. Measured: 0.244 rad, 1.53 rad/s, ω̄ ∈ [568.2, 652.4] rad/s.
     assert np.abs(alpha).max() == pytest.approx(0.24, abs=0.01)
     assert np.abs(run.tilt_rates).max() <= 1.67
@@ -124,13 +124,13 @@ def test_printed_report_gains_are_unstable():
     assert not printed.is_stable()
     poles = printed.poles()["attitude"]
     unstable = poles[poles.real > 0]
-    # s³ + 3s² + 3s + 10: Routh 3·3 < 10, roots 0.040 ± 1.80j (PHYSICS.md §0.6).
+    # s³ + 3s² + 3s + 10: Routh 3·3 < 10, roots 0.040 ± 1.80j (docs/physics.md §0.6).
     np.testing.assert_allclose(np.sort_complex(unstable), [0.04004 - 1.80141j, 0.04004 + 1.80141j], atol=1e-4)
     stable = bt.Gains()
     assert stable.is_stable()
     assert np.all(stable.poles()["attitude"].real < 0)
     np.testing.assert_allclose(np.sort(stable.poles()["position"].real), [-3.3908, -3.3908, -0.7185], atol=1e-4)
-    # In closed loop the attitude error grows: PHYSICS.md 0.1 → 0.27 rad in 30 s; measured 0.0998 → 0.2694.
+    # In closed loop the attitude error grows: docs/physics.md §0.6: 0.1 → 0.27 rad in 30 s; measured 0.0998 → 0.2694.
     p = REALISTIC
     run = bt.simulate_continuous(p, bt.report_initial_state(p), bt.report_reference, printed, 30.0, 0.02)
     assert run.attitude_error[-1] == pytest.approx(0.27, abs=0.01)
@@ -215,8 +215,8 @@ def test_control_law_batch_equals_single(rng):
 
 
 def test_zoh_10ms_errors_against_physics(realistic_zoh):
-    # PHYSICS.md §3, realistic, t ∈ [20, 30] s, 10 ms: 3.8e−4 m / 2.9e−3 rad. Those figures come from the
-    # UNSCALED A⁺ with a midpoint (ramp-mean) hold: measured 3.76e−4 / 2.76e−3. The default column-scaled
+    # The review's figures (docs/physics.md §9), realistic, t ∈ [20, 30] s, 10 ms: 3.8e−4 m / 2.9e−3 rad. They
+    # come from the UNSCALED A⁺ with a midpoint (ramp-mean) hold: measured 3.76e−4 / 2.76e−3. The default column-scaled
     # law does better: 2.4e−4 / 1.8e−4.
     p = REALISTIC
     e_p, e_R = bt._window_max(realistic_zoh, 20.0, 30.0)
@@ -228,7 +228,7 @@ def test_zoh_10ms_errors_against_physics(realistic_zoh):
     e_p_u, e_R_u = bt._window_max(unscaled, 20.0, 30.0)
     assert 3.8e-4 / 2 <= e_p_u <= 3.8e-4 * 2
     assert 2.9e-3 / 2 <= e_R_u <= 2.9e-3 * 2
-    # And the unscaled law tilts about twice as far (PHYSICS.md: 0.55 vs 0.24 rad; measured 0.565).
+    # And the unscaled law tilts about twice as far (quoted 0.55 vs 0.24 rad, docs/physics.md §9; measured 0.565).
     assert np.abs(tq.tilt_angles(unscaled.states)).max() == pytest.approx(0.55, abs=0.03)
 
 

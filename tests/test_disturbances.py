@@ -17,7 +17,7 @@ from rwvtol_gym.disturbances import (
 )
 from rwvtol_gym.vehicles import helicopter, hexacopter, tiltquad
 
-HOVER = ("rwvtol/Hexacopter-Hover-v0", "rwvtol/TiltQuad-Hover-v0", "rwvtol/Helicopter-Hover-v0")
+HOVER = ("rwvtol/Hexacopter-Hover-v1", "rwvtol/TiltQuad-Hover-v0", "rwvtol/Helicopter-Hover-v0")
 
 
 def _rollout(env, seed, steps=60, action_seed=0):
@@ -48,15 +48,15 @@ def test_zero_intensity_reproduces_the_nominal_env_bit_for_bit(env_id):
 
 @pytest.mark.parametrize("condition", [c for c in CONDITIONS if c != "nominal"])
 def test_every_condition_changes_the_episode(condition):
-    nominal = _rollout(gym.make("rwvtol/Hexacopter-Hover-v0"), seed=5)
-    got = _rollout(gym.make("rwvtol/Hexacopter-Hover-v0", disturbances=condition), seed=5)
+    nominal = _rollout(gym.make("rwvtol/Hexacopter-Hover-v1"), seed=5)
+    got = _rollout(gym.make("rwvtol/Hexacopter-Hover-v1", disturbances=condition), seed=5)
     n = min(len(got[0]), len(nominal[0]))
     assert np.max(np.abs(got[0][1:n] - nominal[0][1:n])) > 1e-4
 
 
 def test_same_seed_same_wind_and_parameters_other_seed_differs():
     dist = dataclasses.replace(CONDITIONS["gusts"], mass_range=0.2, inertia_range=0.2)
-    env = gym.make("rwvtol/Hexacopter-Hover-v0", disturbances=dist)
+    env = gym.make("rwvtol/Hexacopter-Hover-v1", disturbances=dist)
     a, b, c = (_rollout(env, seed=s)[2] for s in (3, 3, 4))
     np.testing.assert_array_equal(np.array(a), np.array(b))
     assert np.max(np.abs(np.array(a) - np.array(c))) > 0.1
@@ -167,7 +167,7 @@ def test_hover_trim_holds_with_actuator_and_motor_lag(env_id):
 
 def test_wind_drag_has_the_documented_magnitude_multirotor():
     """At rest in a 3 m/s wind: a = ½ ρ C_dA |w| w / m (= 0.184 m/s² for the 1.5 kg Firefly)."""
-    env = gym.make("rwvtol/Hexacopter-Hover-v0", disturbances={"wind": (3.0, 0.0, 0.0)})
+    env = gym.make("rwvtol/Hexacopter-Hover-v1", disturbances={"wind": (3.0, 0.0, 0.0)})
     sim = env.unwrapped.sim
     p = env.unwrapped.params
     env.reset(seed=0, options={"initial_state": sim.vehicle.hover_state(p)})
@@ -217,28 +217,28 @@ def test_invalid_options_raise_naming_the_option(kwargs, name):
     with pytest.raises(ValueError, match=name):
         Disturbances(**kwargs)
     with pytest.raises(ValueError, match=name):
-        gym.make("rwvtol/Hexacopter-Hover-v0", disturbances=kwargs)
+        gym.make("rwvtol/Hexacopter-Hover-v1", disturbances=kwargs)
 
 
 def test_unknown_condition_or_key_raises():
     with pytest.raises(ValueError, match="unknown condition"):
-        gym.make("rwvtol/Hexacopter-Hover-v0", disturbances="hurricane")
+        gym.make("rwvtol/Hexacopter-Hover-v1", disturbances="hurricane")
     with pytest.raises(ValueError, match="windd"):
-        gym.make("rwvtol/Hexacopter-Hover-v0", disturbances={"windd": (1.0, 0.0, 0.0)})
+        gym.make("rwvtol/Hexacopter-Hover-v1", disturbances={"windd": (1.0, 0.0, 0.0)})
 
 
 def test_observation_delay_and_noise():
-    delayed = gym.make("rwvtol/Hexacopter-Hover-v0", disturbances={"observation_delay": 3})
+    delayed = gym.make("rwvtol/Hexacopter-Hover-v1", disturbances={"observation_delay": 3})
     obs_d, _, _ = _rollout(delayed, seed=2, steps=20)
-    obs_n, _, _ = _rollout(gym.make("rwvtol/Hexacopter-Hover-v0"), seed=2, steps=20)
+    obs_n, _, _ = _rollout(gym.make("rwvtol/Hexacopter-Hover-v1"), seed=2, steps=20)
     np.testing.assert_array_equal(obs_d[3:], obs_n[:-3])  # the observation of 3 steps ago
     np.testing.assert_array_equal(obs_d[:4], np.repeat(obs_n[:1], 4, axis=0))  # the reset one at first
-    noisy = gym.make("rwvtol/Hexacopter-Hover-v0", disturbances={"noise_position": 0.05})
+    noisy = gym.make("rwvtol/Hexacopter-Hover-v1", disturbances={"noise_position": 0.05})
     layout = noisy.unwrapped.observation_layout["position_error"]
     diffs = []
     for s in range(40):
         o_noisy, _, _ = _rollout(noisy, seed=s, steps=1)
-        o_true, _, _ = _rollout(gym.make("rwvtol/Hexacopter-Hover-v0"), seed=s, steps=1)
+        o_true, _, _ = _rollout(gym.make("rwvtol/Hexacopter-Hover-v1"), seed=s, steps=1)
         diffs.append(o_noisy[:, layout] - o_true[:, layout])
     d = np.concatenate(diffs).ravel()
     assert np.std(d) == pytest.approx(0.05, rel=0.2)  # 240 samples: ±20 % is > 4 standard errors
@@ -249,7 +249,7 @@ def test_vector_env_equals_single_envs_with_disturbances():
         CONDITIONS["gusts"], mass_range=0.2, noise_position=0.02, observation_delay=2, actuator_time_constant=0.03,
         impulse_rate=2.0, impulse_force=3.0, impulse_torque=0.05,
     )  # fmt: skip
-    env_id, n = "rwvtol/Hexacopter-Hover-v0", 3
+    env_id, n = "rwvtol/Hexacopter-Hover-v1", 3
     native = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=30,
                           disturbances=dist)  # fmt: skip
     sync = gym.make_vec(env_id, num_envs=n, vectorization_mode="sync", max_episode_steps=30, disturbances=dist)
@@ -265,3 +265,56 @@ def test_vector_env_equals_single_envs_with_disturbances():
             np.testing.assert_allclose(s1[k], s2[k], atol=1e-6, rtol=1e-6)
         ended += int(np.sum(s1[2] | s1[3]))
     assert ended >= n  # through autoresets
+
+
+@pytest.mark.parametrize("env_id", HOVER)
+def test_vector_rows_equal_single_envs_bit_for_bit_with_every_disturbance(env_id):
+    """Every per-row computation is independent of the batch size: row i == the single env, exactly.
+
+    The Dryden output ``x @ Cᵀ`` rounded differently for 1 and N rows (BLAS gemv against gemm), so gusty
+    VectorEnv rows drifted from the single env (issue 10).
+    """
+    dist = dataclasses.replace(
+        CONDITIONS["gusts"], mass_range=0.2, inertia_range=0.2, noise_position=0.02, noise_attitude=0.01,
+        noise_body_rates=0.01, observation_delay=2, actuator_time_constant=0.03, impulse_rate=2.0,
+        impulse_force=3.0, impulse_torque=0.05,
+    )  # fmt: skip
+    n = 4
+    native = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=40,
+                          disturbances=dist)  # fmt: skip
+    sync = gym.make_vec(env_id, num_envs=n, vectorization_mode="sync", max_episode_steps=40, disturbances=dist)
+    np.testing.assert_array_equal(native.reset(seed=5)[0], sync.reset(seed=5)[0])
+    rng = np.random.default_rng(0)
+    trim = native.unwrapped.sim.trim_action
+    ended = 0
+    for _ in range(100):
+        a = np.clip(trim + 0.2 * rng.uniform(-1, 1, native.action_space.shape), -1, 1).astype(np.float32)
+        s1, s2 = native.step(a), sync.step(a)
+        for k in range(4):
+            np.testing.assert_array_equal(s1[k], s2[k])
+        np.testing.assert_array_equal(s1[4]["wind"], s2[4]["wind"])
+        ended += int(np.sum(s1[2] | s1[3]))
+    assert ended >= n  # through autoresets
+
+
+def test_dryden_output_does_not_depend_on_the_batch_size():
+    f = DrydenFilter(*dryden_low_altitude(10.0, 7.7), 3.0, 0.01)
+    x = np.random.default_rng(0).standard_normal((64, 5))
+    batched = f.output(x)
+    for i in range(64):
+        np.testing.assert_array_equal(f.output(x[i : i + 1])[0], batched[i])
+        np.testing.assert_array_equal(f.output(x[i]), batched[i])
+    np.testing.assert_allclose(batched, x @ f.C.T, rtol=1e-14, atol=1e-15)
+
+
+def test_numpy_scalars_are_accepted_and_non_real_values_rejected():
+    d = Disturbances(drag_area=np.float32(0.1), impulse_rate=np.float64(1.0), observation_delay=np.int64(2))
+    assert d.drag_area == pytest.approx(0.1)
+    gym.make("rwvtol/Hexacopter-Hover-v1", disturbances={"wind": (1.0, 0.0, 0.0), "drag_area": np.float32(0.1)})
+    for bad in ({"wind": (1j, 0.0, 0.0)}, {"wind": ("1", "2", "3")}, {"gust_intensity": (1.0, 1.0, 1.0 + 0.5j)}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            Disturbances(**bad)
+    with pytest.raises(ValueError, match="drag_area"):
+        Disturbances(drag_area="0.1")
+    with pytest.raises(ValueError, match="impulse_rate"):
+        Disturbances(impulse_rate=1.0 + 0j)

@@ -262,7 +262,7 @@ def test_sb3_adapter_crash_on_the_last_step_is_not_a_truncation():
     # as truncated would make SB3 bootstrap the value of a crash.
     from rwvtol_gym.envs.sb3 import make_sb3_vec_env
 
-    venv = make_sb3_vec_env("rwvtol/Hexacopter-Hover-v0", n_envs=2, seed=0, max_episode_steps=1)
+    venv = make_sb3_vec_env("rwvtol/Hexacopter-Hover-v1", n_envs=2, seed=0, max_episode_steps=1)
     venv.reset()
     far = venv.venv.sim.state.copy()
     far[0, :3] = (4.99, 0.0, 0.0)  # drifts past the 5 m bound in one step
@@ -274,3 +274,223 @@ def test_sb3_adapter_crash_on_the_last_step_is_not_a_truncation():
     assert infos[0]["termination_reason"] == "out_of_bounds"
     assert infos[0]["TimeLimit.truncated"] is False  # crashed on the last step
     assert infos[1]["TimeLimit.truncated"] is True  # only the time limit
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Bad input is rejected before anything changes (issue 10)
+def _vehicle_ids():
+    return [i for i in ENV_IDS if i.endswith("Hover-v0")]
+
+
+def test_rejected_vector_step_leaves_no_trace():
+    """A NaN action right after episodes end must not consume the waiting rows' reset draws (NEXT_STEP)."""
+
+    def make():
+        envs = gym.make_vec("rwvtol/Hexacopter-Hover-v1", num_envs=2, vectorization_mode="vector_entry_point",
+                            max_episode_steps=1)  # fmt: skip
+        envs.reset(seed=7)
+        envs.step(np.zeros(envs.action_space.shape, np.float32))  # both rows truncate: autoreset is pending
+        return envs
+
+    probed, twin = make(), make()
+    with pytest.raises(ValueError, match="finite"):
+        probed.step(np.full(probed.action_space.shape, np.nan, np.float32))
+    with pytest.raises(ValueError, match="action"):
+        probed.step(np.zeros(probed.action_space.shape, np.complex128))
+    a = np.zeros(twin.action_space.shape, np.float32)
+    assert data_equivalence(probed.step(a), twin.step(a))
+    np.testing.assert_array_equal(probed.unwrapped.sim.state, twin.unwrapped.sim.state)
+
+
+@pytest.mark.parametrize("vector", [False, True])
+def test_rejected_reset_leaves_no_trace(vector):
+    def make():
+        if vector:
+            envs = gym.make_vec("rwvtol/TiltQuad-Hover-v0", num_envs=2, vectorization_mode="vector_entry_point")
+        else:
+            envs = gym.make("rwvtol/TiltQuad-Hover-v0")
+        envs.reset(seed=3)
+        return envs
+
+    probed, twin = make(), make()
+    bad = {"initial_state": np.zeros(22)}  # R = 0 is no rotation
+    with pytest.raises(ValueError, match="initial_state"):
+        probed.reset(seed=99, options=bad)
+    if vector:
+        with pytest.raises(ValueError, match="reset_mask"):
+            probed.reset(seed=99, options={"reset_mask": np.array([True, False, True])})
+        with pytest.raises(ValueError, match="seed"):
+            probed.reset(seed=[1, -2])
+    np.testing.assert_array_equal(probed.unwrapped.sim.state, twin.unwrapped.sim.state)
+    assert data_equivalence(probed.reset(), twin.reset())  # the same generators drew the next episode
+
+
+@pytest.mark.parametrize("env_id", _vehicle_ids())
+def test_degenerate_initial_states_raise(env_id):
+    env = gym.make(env_id)
+    u = env.unwrapped
+    v = u.sim.vehicle
+    good = v.hover_state(u.params)
+    env.reset(seed=0, options={"initial_state": good})  # a valid state is accepted as given
+    np.testing.assert_array_equal(u.state, good)
+    attitude = slice(6, 10) if hasattr(v, "quaternion") else slice(6, 15)
+    zero_attitude, scaled, reflected, nan, complex_ = good.copy(), good.copy(), good.copy(), good.copy(), good + 0j
+    zero_attitude[attitude] = 0.0  # the zero quaternion (hexacopter) or R = 0
+    scaled[attitude] *= 2.0  # a quaternion of norm 2, or R = 2·R
+    reflected[attitude] = -reflected[attitude]  # -q is a rotation: only det R = -1 for a matrix
+    nan[3] = np.nan
+    complex_[0] = 1j
+    cases = [zero_attitude, scaled, nan, complex_, good[:-1], np.r_[good, 0.0], "upside-down", [[1.0, 2.0], [3.0]]]
+    if not hasattr(v, "quaternion"):
+        cases.append(reflected)
+    for bad in cases:
+        with pytest.raises(ValueError, match="initial_state"):
+            env.reset(options={"initial_state": bad})
+        np.testing.assert_array_equal(u.state, good)  # unchanged, and never NaN
+    if hasattr(v, "quaternion"):
+        env.reset(options={"initial_state": reflected})  # -q is the same rotation as q
+        assert np.all(np.isfinite(u.state))
+
+
+def test_negative_lagged_rotor_speeds_raise():
+    env = gym.make("rwvtol/Hexacopter-Hover-v1")  # the firefly preset has motor lag: rotor speeds are states
+    state = env.unwrapped.sim.vehicle.hover_state(env.unwrapped.params)
+    state[13] = -100.0
+    with pytest.raises(ValueError, match="rotor speeds"):
+        env.reset(options={"initial_state": state})
+
+
+@pytest.mark.parametrize("env_id", _vehicle_ids())
+def test_complex_actions_raise_instead_of_dropping_the_imaginary_part(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    a = np.zeros(env.action_space.shape, np.complex128)
+    a[0] = 0.1 + 0.5j
+    with pytest.raises(ValueError, match="action must be an array of real numbers"):
+        env.step(a)
+    with pytest.raises(ValueError, match="action"):
+        env.step(np.array(["0.1"] * env.action_space.shape[0]))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"control_hz": "100"}, "control_hz"),
+        ({"control_hz": 100 + 0j}, "control_hz"),
+        ({"physics_hz": "1000"}, "physics_hz"),
+        ({"physics_hz": True}, "physics_hz"),
+        ({"reward_weights": {"position": "a"}}, "position"),
+        ({"reward_weights": 5.0}, "reward_weights"),
+        ({"task": ["Hover"]}, "task"),
+    ],
+)
+def test_constructor_arguments_of_the_wrong_type_raise_naming_them(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        gym.make("rwvtol/Helicopter-Hover-v0", **kwargs)
+    with pytest.raises(ValueError, match=name):
+        gym.make_vec("rwvtol/Helicopter-Hover-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"num_envs": 2.5}, "num_envs"),
+        ({"num_envs": 0}, "num_envs"),
+        ({"max_episode_steps": 2.5}, "max_episode_steps"),
+        ({"autoreset_mode": "sometimes"}, "autoreset_mode"),
+    ],
+)
+def test_vector_arguments_of_the_wrong_type_raise_naming_them(kwargs, name):
+    from rwvtol_gym.envs.hexacopter_env import HexacopterEnv
+    from rwvtol_gym.envs.vector import RotorcraftVectorEnv
+
+    with pytest.raises(ValueError, match=name):
+        RotorcraftVectorEnv(HexacopterEnv, **{"num_envs": 2, **kwargs})
+
+
+def test_motor_lag_faster_than_the_physics_step_raises():
+    """RK4 on ω̇ = (ω_cmd − ω)/τ diverges for h ≫ τ: τ = 0.1 ms at a 1 ms step is rejected, not integrated."""
+    import dataclasses
+
+    from rwvtol_gym.vehicles import hexacopter
+
+    fast = dataclasses.replace(hexacopter.PRESETS["firefly"], motor_time_constant=1e-4)
+    with pytest.raises(ValueError, match=r"motor_time_constant.*physics step.*0.001"):
+        gym.make("rwvtol/Hexacopter-Hover-v1", params=fast)
+    with pytest.raises(ValueError, match="motor_time_constant"):
+        gym.make_vec("rwvtol/Hexacopter-Hover-v1", num_envs=2, vectorization_mode="vector_entry_point", params=fast)
+    # Resolved by a finer physics step (τ >= h), the same lag flies: hover holds for 0.5 s.
+    for params, physics_hz in ((fast, 10_000.0), (dataclasses.replace(fast, motor_time_constant=1e-3), 1000.0)):
+        env = gym.make("rwvtol/Hexacopter-Hover-v1", params=params, physics_hz=physics_hz)
+        sim = env.unwrapped.sim
+        env.reset(seed=0, options={"initial_state": sim.vehicle.hover_state(params)})
+        for _ in range(50):
+            obs, r, term, _, info = env.step(sim.trim_action.astype(np.float32))
+            assert not term
+        assert info["position_error"] < 1e-3
+
+
+@pytest.mark.parametrize("vector", [False, True])
+def test_decode_observation_checks_the_width(vector):
+    """A (45, 51) batch of Hexacopter observations is not 51 Helicopter observations."""
+    if vector:
+        env = gym.make_vec("rwvtol/Helicopter-Hover-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    else:
+        env = gym.make("rwvtol/Helicopter-Hover-v0").unwrapped
+    with pytest.raises(ValueError, match=r"\(45,\) or \(N, 45\)"):
+        env.decode_observation(np.zeros((45, 51), np.float32))
+    assert env.decode_observation(np.zeros((3, 45), np.float32))["position"].shape == (3, 3)
+
+
+@pytest.mark.parametrize("env_id", ["rwvtol/Hexacopter-Hover-v1", "rwvtol/Helicopter-Track-v0"])
+def test_initial_state_scale_scales_the_random_offsets(env_id):
+    def initial_position(scale):
+        env = gym.make(env_id)
+        env.unwrapped.initial_state_scale = scale
+        env.reset(seed=3)
+        return env.unwrapped.state[:3]
+
+    nominal = np.asarray(gym.make(env_id).unwrapped.task.nominal.position)
+    full, half, none = initial_position(1.0), initial_position(0.5), initial_position(0.0)
+    default = gym.make(env_id)
+    default.reset(seed=3)
+    np.testing.assert_array_equal(full, default.unwrapped.state[:3])  # 1 is the task's own draw, bit for bit
+    np.testing.assert_allclose(half - nominal, 0.5 * (full - nominal), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(none, nominal, atol=1e-15)
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.5, "0.5", True, np.nan])
+def test_initial_state_scale_outside_the_unit_interval_raises(value):
+    envs = gym.make_vec("rwvtol/TiltQuad-Hover-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    with pytest.raises(ValueError, match="initial_state_scale"):
+        envs.unwrapped.initial_state_scale = value
+    assert envs.unwrapped.initial_state_scale == 1.0
+
+
+def test_precision_kernel_adds_a_narrow_term_to_the_tracking_reward():
+    weights = {"precision": 0.5, "precision_scale": 10.0}
+    env = gym.make("rwvtol/Hexacopter-Hover-v1", reward_weights=weights)
+    plain = gym.make("rwvtol/Hexacopter-Hover-v1", reward_weights={"precision": 0.0})
+    default = gym.make("rwvtol/Hexacopter-Hover-v1")
+    for e in (env, plain, default):
+        e.reset(seed=5)
+    w = env.unwrapped.sim.weights
+    for _ in range(20):
+        action = np.full(6, 0.05, dtype=np.float32)
+        _, _, _, _, info = env.step(action)
+        _, r_plain, _, _, info_plain = plain.step(action)
+        _, r_default, _, _, _ = default.step(action)
+        cost = (w.position * info["position_error"] + w.attitude * info["attitude_error"]
+                + w.velocity * info["velocity_error"] + w.rates * info["rate_error"])  # fmt: skip
+        expected = 0.5 * np.exp(-cost) + 0.5 * np.exp(-10.0 * cost)
+        assert info["reward_tracking"] == pytest.approx(expected, rel=1e-12)
+        assert info["reward_tracking"] < info_plain["reward_tracking"]  # away from the target the narrow term is small
+        assert r_plain == r_default  # precision 0 is the default reward, bit for bit
+
+
+@pytest.mark.parametrize(
+    ("weights", "match"), [({"precision": 1.5}, "precision"), ({"precision_scale": 0.5}, "precision_scale")]
+)
+def test_precision_weights_out_of_range_raise(weights, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("rwvtol/Hexacopter-Hover-v1", reward_weights=weights)

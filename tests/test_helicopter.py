@@ -91,7 +91,7 @@ def test_trim_values():
     rp = heli.PRESETS["report"]
     np.testing.assert_array_equal(heli.hover_inputs(rp), [rp.weight, 0.0, 0.0, 0.0])
     np.testing.assert_array_equal(heli.hover_rotation(rp), np.eye(3))
-    # X-Cell: momentum drag from momentum theory (PHYSICS.md §4: Q ≈ 9.56 kg/s).
+    # X-Cell: momentum drag from momentum theory (docs/physics.md §4: Q ≈ 9.56 kg/s).
     xp = heli.PRESETS["xcell60"]
     assert abs(xp.Q - 9.56) <= 0.005
     T, a, b, T_t = heli.hover_inputs(xp)
@@ -164,7 +164,7 @@ def test_euler_angles_change_sign_as_documented():
 
 # ----- linear model -----
 def ned_linear_table(p: heli.Params) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """PHYSICS.md §1 table (NED, z down), with the report's symbols h = h_m and ε_m."""
+    """docs/physics.md §1 table (NED, z down), with the report's symbols h = h_m and ε_m."""
     m, g, Q, h, eps = p.mass, p.g, p.Q, p.h_m, p.epsilon_m
     Jx, Jy, Jz = p.inertia_xx, p.inertia_yy, p.inertia_zz
     return {
@@ -286,7 +286,7 @@ def _free_params() -> heli.Params:
 
 
 def test_torque_free_body_conserves_momentum_and_energy_and_wrong_kinematics_does_not():
-    """PHYSICS.md §5: I = diag(0.18, 0.34, 0.28), ω0 = (0.3, 2, 0.4), RK4 1 ms, 20 s, no projection.
+    """docs/physics.md §5: I = diag(0.18, 0.34, 0.28), ω0 = (0.3, 2, 0.4), RK4 1 ms, 20 s, no projection.
 
     Row 0 integrates the model (Ṙ = R S(ω)); row 1 the report's printed Ṙ = S(ω) R. Energy cannot tell
     them apart (ω evolves the same); the inertial angular momentum R J ω can.
@@ -320,7 +320,7 @@ def test_torque_free_body_conserves_momentum_and_energy_and_wrong_kinematics_doe
     dH, dE = dH_max, dE_max
     assert dH[0] <= 1e-12 and dE[0] <= 1e-12 and ortho_max[0] <= 1e-12
     assert dE[1] <= 1e-12  # energy does not see the bug
-    assert dH[1] > 1.0  # angular momentum does (PHYSICS.md: 141 %)
+    assert dH[1] > 1.0  # angular momentum does (docs/physics.md §0.1: 114.5 %)
 
 
 def test_rk4_is_fourth_order_and_euler_first_order():
@@ -389,6 +389,8 @@ def test_make_state_takes_world_velocity_and_project_restores_so3():
         ("g", -9.81),
         ("reaction_torque", "yes"),
         ("main_rotor_z", float("inf")),
+        ("mass", True),  # a bool is not a mass
+        ("mass", 8.2 + 0j),
     ],
 )
 def test_invalid_params_raise_naming_the_field(field, value):
@@ -410,7 +412,7 @@ def test_mixer_round_trip_and_singular_cases():
         p = heli.PRESETS[name]
         U = np.stack([random_inputs(rng, p) for _ in range(8)])
         np.testing.assert_allclose(heli.inputs_from_wrench(heli.wrench_from_inputs(U, p), p), U, rtol=1e-10, atol=1e-13)
-    # det M = h²(l_m − l_t) for h_m = h_t = h (PHYSICS.md §1; P has det +1).
+    # det M = h²(l_m − l_t) for h_m = h_t = h (docs/physics.md §1; P has det +1).
     rp = heli.PRESETS["report"]
     assert np.linalg.det(heli.mixer_matrix(rp)) == pytest.approx(0.001**2 * (0.0 + 0.75), rel=1e-12)
     w = np.array([rp.weight, 1e-3, -1e-3, 1e-4])

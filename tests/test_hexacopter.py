@@ -1,4 +1,4 @@
-"""Known answers for the hexacopter model (PHYSICS.md §2 and §5)."""
+"""Known answers for the hexacopter model (docs/physics.md §2 and §5)."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def _random_state(rng: np.random.Generator, params: hx.Params, batch: tuple[int,
 # ----------------------------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("name", sorted(ALL_VARIANTS))
 def test_hover_trim(name: str) -> None:
-    """PHYSICS.md §2: equal ω_i = √(mg/(6k)) hold hover, ‖ẋ‖ ≈ 6e−15 (here < 1e−12), with and without lag."""
+    """docs/physics.md §2: equal ω_i = √(mg/(6k)) hold hover, ‖ẋ‖ ≈ 6e−15 (here < 1e−12), with and without lag."""
     p = ALL_VARIANTS[name]
     x = hx.hover_state(p, position=(1.0, -2.0, 3.0))
     assert x.shape == (hx.state_size(p),)
@@ -46,7 +46,7 @@ def test_state_size_constant_is_the_no_lag_size() -> None:
 
 
 def test_allocation_reproduces_corrected_formulas_report_layout() -> None:
-    """PHYSICS.md §2 corrected torques, typed out literally, against the geometry-derived mixer."""
+    """docs/physics.md §2 corrected torques, typed out literally, against the geometry-derived mixer."""
     p = REPORT
     k, b, l = p.thrust_coefficient, p.drag_coefficient, p.arm_length  # noqa: E741 - the report’s symbol
     rng = np.random.default_rng(0)
@@ -116,7 +116,7 @@ def _flipped_rotor_reaction(x: np.ndarray, u: np.ndarray, p: hx.Params) -> np.nd
 
 
 def test_angular_momentum_with_spinning_rotors() -> None:
-    """PHYSICS.md §5: ω_Γ = 600 rad/s, no aerodynamic torque: H conserved ~3e−14; flipped Γ sign ~1e−1.
+    """docs/physics.md §5: ω_Γ = 600 rad/s, no aerodynamic torque: H conserved ~3e−14; flipped Γ sign ~1e−1.
 
     Zero drag and gravity; the three ccw rotors at 700 rad/s and the three cw at 500 rad/s sit on two
     equilateral triangles, so τ_x = τ_y = 0 and (b = 0) τ_z = 0, while ω_Γ = 3·(700 − 500) = 600 rad/s.
@@ -157,12 +157,13 @@ def test_angular_momentum_with_motor_lag_and_accelerating_rotors() -> None:
     assert errors["flipped_reaction"] > 1e-2
 
 
-@pytest.mark.parametrize(("dt", "tol_h", "tol_e"), [(1e-2, 5e-6, 3e-6), (1e-3, 5e-10, 1e-10)])
+@pytest.mark.parametrize(("dt", "tol_h", "tol_e"), [(1e-2, 5e-5, 3e-6), (1e-3, 5e-9, 1e-10)])
 def test_torque_free_rigid_body(dt: float, tol_h: float, tol_e: float) -> None:
-    """PHYSICS.md §5: quaternion body, |ν| ≈ 16 rad/s, 10 s: ΔH 2.7e−6 at 10 ms, 2.6e−10 at 1 ms.
+    """Quaternion body, |ν| ≈ 16 rad/s, 10 s: RK4's fourth order in the momentum and energy drift.
 
-    Firefly inertia, ν0 = 8·(0.3, 2, 0.4) (|ν0| = 16.5), rotors stopped: measured ΔH 2.6e−6 / 2.5e−10 and
-    ΔE 1.8e−6 / 2.5e−11 (maxima over the run); the ratio ≈ 1e4 for a 10× step is RK4's fourth order.
+    Firefly inertia (I_zz = I_xx + I_yy since the triangle-inequality correction), ν0 = 8·(0.3, 2, 0.4)
+    (|ν0| = 16.5), rotors stopped: measured ΔH 1.8e−5 / 1.8e−9 and ΔE 6.4e−7 / 1.1e−11 at 10 ms / 1 ms (maxima
+    over the run); the ratio ≈ 1e4 for a 10× step is RK4's fourth order.
     """
     p = FIREFLY_NO_LAG
     u = np.zeros(6)
@@ -223,7 +224,7 @@ def test_thrust_direction_and_magnitude() -> None:
 
 
 def test_quaternion_kinematics_match_rotation_kinematics() -> None:
-    """q̇ = E(q) ν is Ṙ = R S(ν) (body rates), the corrected kinematics of PHYSICS.md §0.1."""
+    """q̇ = E(q) ν is Ṙ = R S(ν) (body rates), the corrected kinematics of docs/physics.md §0.1."""
     rng = np.random.default_rng(5)
     x = _random_state(rng, REPORT)
     d = hx.derivative(x, np.full(6, 400.0), REPORT)
@@ -349,8 +350,22 @@ def test_presets_and_get_params() -> None:
         ("spin_directions", (1, 1, 1, -1, -1, 2)),
         ("spin_directions", (1, 1, 1, 1, 1, 1)),  # no yaw authority: rank 3
         ("rotor_angles", (0.0,) * 6),  # all rotors on one arm: no roll authority
+        ("inertia_zz", 0.02),  # > I_xx + I_yy = 0.0176: violates the triangle inequality
+        ("inertia_xx", 0.02),  # > I_yy + I_zz
+        ("mass", "0.468"),  # a string is not parsed as a number
+        ("mass", 0.468 + 1e-3j),  # a complex value is not silently made real
+        ("rotor_angles", (0.0, 1.0, 2.0, 3.0, 4.0, "5")),
     ],
 )
 def test_invalid_params_raise_naming_the_field(field: str, value: object) -> None:
     with pytest.raises(ValueError, match=field):
         dataclasses.replace(REPORT, **{field: value})
+
+
+def test_firefly_inertia_obeys_the_triangle_inequality() -> None:
+    # RotorS's I_zz = 0.0977 > I_xx + I_yy = 0.0806492 is no rigid body; the preset uses the flat-body limit.
+    p = FIREFLY
+    assert p.inertia_zz == pytest.approx(p.inertia_xx + p.inertia_yy, rel=1e-12)
+    assert (p.inertia_xx, p.inertia_yy) == (0.0347563, 0.0458929)  # RotorS's roll and pitch moments, kept
+    with pytest.raises(ValueError, match="inertia_zz.*triangle"):
+        dataclasses.replace(p, inertia_zz=0.0977)

@@ -1,4 +1,4 @@
-"""Tilting-propeller quadrotor model: allocation geometry, trims, invariants (PHYSICS.md §3, §5)."""
+"""Tilting-propeller quadrotor model: allocation geometry, trims, invariants (docs/physics.md §3, §5)."""
 
 import dataclasses
 
@@ -22,7 +22,7 @@ def random_rotations(rng, n):
 
 
 def physics_matrices(alpha, p):
-    """F, τ, D_F, D_τ typed in from PHYSICS.md §3 (the report's τ with its two typos corrected)."""
+    """F, τ, D_F, D_τ typed in from docs/physics.md §3 (the report's τ with its two typos corrected)."""
     s, c = np.sin(alpha), np.cos(alpha)
     s1, s2, s3, s4 = s
     c1, c2, c3, c4 = c
@@ -133,7 +133,7 @@ def test_hover_trim_exact(name):
 
 
 def test_realistic_hover_speed():
-    # PHYSICS.md §4: hover ω̄ ≈ 604.6 rad/s; the command of hover is that speed on all four rotors.
+    # docs/physics.md §4: hover ω̄ ≈ 604.6 rad/s; the command of hover is that speed on all four rotors.
     p = tq.PRESETS["realistic"]
     assert p.hover_rotor_speed == pytest.approx(604.6, abs=0.05)
     cmd = tq.inputs_to_command(tq.hover_inputs(p), p)
@@ -144,7 +144,7 @@ def test_tilted_hover_rx01():
     p = tq.PRESETS["realistic"]
     R_d = spatial.rot_x(0.1)
     alpha, u = tq.tilted_hover_inputs(R_d, p)
-    # PHYSICS.md §3: α ≈ (−0.20, ·, +0.19, ·).
+    # docs/physics.md §3: α ≈ (−0.20, ·, +0.19, ·).
     assert alpha[0] == pytest.approx(-0.20, abs=0.005)
     assert alpha[2] == pytest.approx(0.19, abs=0.005)
     x = tq.make_state(np.zeros(3), np.zeros(3), R_d, np.zeros(3), p, tilt_angles=alpha)
@@ -179,7 +179,7 @@ def test_tilted_hover_errors():
 
 def test_open_loop_tilted_wrench_known_answer():
     # α = (−a, 0, a, 0) with hover w: body force k_f w_h (0, 2 sin a, 2 + 2 cos a), torque
-    # (0, −2 k_m w_h sin a, 2 k_m w_h (1 − cos a)) (worked from PHYSICS.md §3).
+    # (0, −2 k_m w_h sin a, 2 k_m w_h (1 − cos a)) (worked from docs/physics.md §3).
     p = tq.PRESETS["realistic"]
     a = 0.2
     x = tq.make_state(np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), p, tilt_angles=[-a, 0, a, 0])
@@ -204,7 +204,7 @@ def test_free_fall_exact():
 
 
 def _torque_free_params():
-    # PHYSICS.md §5 body: I = diag(0.18, 0.34, 0.28), no gravity, rotors off (w = 0).
+    # docs/physics.md §5 body: I = diag(0.18, 0.34, 0.28), no gravity, rotors off (w = 0).
     return dataclasses.replace(tq.PRESETS["realistic"], inertia_xx=0.18, inertia_yy=0.34, inertia_zz=0.28, gravity=0.0)
 
 
@@ -240,14 +240,14 @@ def _max_drift(f, x0, p, dt, n, project=None):
 def test_torque_free_body_conserves_inertial_momentum_and_energy():
     p = _torque_free_params()
     x0 = tq.make_state(np.zeros(3), np.zeros(3), np.eye(3), [0.3, 2.0, 0.4], p)
-    # 10 ms for 20 s, no projection, to see RK4 alone. PHYSICS.md §5: ΔH 2.7e−10, ΔE 2.7e−12 relative;
+    # 10 ms for 20 s, no projection, to see RK4 alone. docs/physics.md §5 (a review quoted ΔH 2.7e−10, ΔE 2.7e−12);
     # measured 2.4e−10, 1.3e−12 (and at 1 ms 2.3e−14, 1.0e−14, ‖RᵀR − I‖ 2.7e−14).
     dH, dE, x = _max_drift(tq.derivative, x0, p, 0.01, 2000)
     assert dH < 1e-9
     assert dE < 1e-11
     R = tq.rotation(x)
     assert np.abs(R.T @ R - np.eye(3)).max() < 1e-8  # measured 2.2e−9
-    # The report's Ṙ = S(ω)R breaks the conservation of R·Iω (PHYSICS.md §0.1 quotes 141 %; measured here
+    # The report's Ṙ = S(ω)R breaks the conservation of R·Iω (docs/physics.md §0.1, §9: 114.5 % at 1 ms; measured here
     # a peak of 115 % at t = 2.9 s) while its energy is conserved as well as the right one's.
     dHw, dEw, _ = _max_drift(_wrong_kinematics, x0, p, 0.01, 2000, tq.project)
     assert dHw > 0.5
@@ -316,6 +316,9 @@ def test_batch_equals_single(rng):
         ("tilt_limit", 4.0),
         ("tilt_rate_limit", 0.0),
         ("gravity", float("nan")),
+        ("mass", "2.62"),  # a string: np.isfinite used to raise a bare TypeError
+        ("mass", 2.62 + 0.1j),
+        ("tilt_limit", True),
     ],
 )
 def test_invalid_params_name_the_field(field, value):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from rwvtol_gym.training import load_agent, load_hyperparams
+from rwvtol_gym.training import latest_checkpoint, load_agent, load_hyperparams
 
 ROOT = Path(__file__).resolve().parent.parent
 ENV = "rwvtol/TiltQuad-Hover-v0"
@@ -42,7 +42,7 @@ def test_train_writes_a_loadable_agent_and_resumes(tmp_path, algo):
     obs = np.zeros((3, 49), np.float32)
     action, _ = agent.predict(obs)
     assert action.shape == (3, 8) and np.all(np.abs(action) <= 1)
-    assert sorted((out / "checkpoints").glob("model_*_steps.zip"))
+    assert latest_checkpoint(out) is not None
     # resume: the step counter continues from the checkpoint to the new total
     r = run_train(
         "--algo", algo, "--env", ENV, "--timesteps", "1024", "--hyperparams", str(hp), "--out", str(out), "--resume"
@@ -71,7 +71,7 @@ def test_missing_or_corrupt_agent_files_are_named(tmp_path):
     with pytest.raises(FileNotFoundError, match="model.zip"):
         load_agent(tmp_path)
     (tmp_path / "model.zip").write_bytes(b"not a zip")
-    (tmp_path / "config.yml").write_text(yaml.safe_dump({"algo": "ppo", "normalize": False}))
+    (tmp_path / "config.yml").write_text(yaml.safe_dump({"algo": "ppo", "env_id": ENV, "normalize": False}))
     with pytest.raises(ValueError, match="model.zip"):
         load_agent(tmp_path)
 
@@ -84,3 +84,43 @@ def test_learning_rate_schedules_from_yaml():
     assert learning_rate(1e-3) == 1e-3
     with pytest.raises(ValueError, match="cosine_1"):
         learning_rate("cosine_1")
+
+
+def test_curriculum_schedule_and_bad_entries():
+    from rwvtol_gym.training import Curriculum
+
+    c = Curriculum.from_hyperparams({"start": 0.1, "until": 0.5})
+    assert c.scale(0, 1000) == pytest.approx(0.1)
+    assert c.scale(250, 1000) == pytest.approx(0.55)
+    assert c.scale(500, 1000) == c.scale(900, 1000) == pytest.approx(1.0)
+    assert Curriculum.from_hyperparams(None) is None
+    for raw, match in (({"start": 0.1}, "keys"), ({"start": -0.1, "until": 0.5}, "start"),
+                       ({"start": 0.1, "until": 0.0}, "until"), ("fast", "mapping")):  # fmt: skip
+        with pytest.raises(ValueError, match=match):
+            Curriculum.from_hyperparams(raw)
+
+
+def test_curriculum_and_gsde_run_and_log_precision(tmp_path):
+    # The recipe's ingredients through train.py: gSDE exploration, the initial-state curriculum (its scale and the
+    # harness's precision metrics land in progress.csv) and the precision kernel of the reward.
+    hp = {
+        "n_envs": 4, "n_steps": 64, "batch_size": 128, "n_epochs": 1, "eval_freq": 512, "checkpoint_freq": 512,
+        "use_sde": True, "sde_sample_freq": 4, "curriculum": {"start": 0.2, "until": 0.5},
+        "policy_kwargs": {"net_arch": [16, 16], "log_std_init": -3.0},
+        "env_kwargs": {"reward_weights": {"precision": 0.5}},
+    }  # fmt: skip
+    path = tmp_path / "ppo.yml"
+    path.write_text(yaml.safe_dump({"default": hp}))
+    out = tmp_path / "run"
+    r = run_train("--algo", "ppo", "--env", ENV, "--timesteps", "1024", "--hyperparams", str(path), "--out", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    import csv
+
+    rows = list(csv.DictReader((out / "progress.csv").open()))
+    scales = [float(row["train/initial_state_scale"]) for row in rows if row.get("train/initial_state_scale")]
+    # rollouts start at steps 0, 256, 512, 768 of 1024: the scale rises from 0.2 to 1 at half the run
+    assert scales == pytest.approx([0.2, 0.6, 1.0, 1.0])
+    assert any(row.get("eval/strict_success") not in (None, "") for row in rows)
+    config = yaml.safe_load((out / "config.yml").read_text())
+    assert config["curriculum"] == {"start": 0.2, "until": 0.5} and config["hyperparams"]["use_sde"] is True
+    assert load_agent(out).env_kwargs == {"reward_weights": {"precision": 0.5}}

@@ -1,8 +1,8 @@
 # PPO with domain randomisation (issue 6): the default PPO settings of ppo.yml, trained on episodes whose
 # physical parameters are randomised (±20 % on mass, principal inertias, thrust and drag coefficients and arm
 # length, the "mismatch" condition of rwvtol_gym.disturbances). The policy is not told the parameters.
-# Run: python train.py --algo ppo --env rwvtol/Hexacopter-Hover-v0 --hyperparams agents/hyperparams/ppo-dr.yml \
-#        --out agents/ppo-dr/rwvtol/Hexacopter-Hover-v0 --no-progress-bar
+# Run: python train.py --algo ppo --env rwvtol/Hexacopter-Hover-v1 --hyperparams agents/hyperparams/ppo-dr.yml \
+#        --out agents/ppo-dr/rwvtol/Hexacopter-Hover-v1 --no-progress-bar
 default:
   n_envs: 32
   n_timesteps: 1000000
@@ -19,7 +19,7 @@ default:
   policy_kwargs: {net_arch: [64, 64], log_std_init: -1.5, activation_fn: tanh}
   eval_freq: 200000
   checkpoint_freq: 250000
-rwvtol/Hexacopter-Hover-v0:
+rwvtol/Hexacopter-Hover-v1:
   env_kwargs:
     disturbances:
       mass_range: 0.2

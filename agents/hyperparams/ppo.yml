@@ -28,7 +28,7 @@ rwvtol/TiltQuad-Hover-v0:
   env_kwargs: {reward_weights: {attitude: 1.0}}
 rwvtol/Helicopter-Hover-v0:
   n_timesteps: 3000000
-rwvtol/Hexacopter-Track-v0: &track
+rwvtol/Hexacopter-Track-v1: &track
   n_timesteps: 5000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -1.5, activation_fn: tanh}
 rwvtol/TiltQuad-Track-v0: *track

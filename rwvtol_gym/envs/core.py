@@ -30,12 +30,14 @@ TERMINATION_REASONS = ("non_finite_state", "out_of_bounds", "tilt_limit", "diver
 class RewardWeights:
     """Weights of the reward (see the env docstrings for the formula).
 
-    The tracking term is ``exp(−cost)`` with
+    The tracking term is ``(1 − β)·exp(−cost) + β·exp(−k·cost)`` with
     ``cost = position·‖e_p‖ + attitude·θ + velocity·‖e_v‖ + rates·‖ω − ω_d‖`` (θ the geodesic attitude
-    error), bounded in (0, 1] so that staying alive is always worth more than crashing. The cost is linear in
-    the error norms, not quadratic: a quadratic cost is flat near the target (exp(−0.1²) = 0.99 against
-    exp(−0.1) = 0.90), so it hardly rewards the last decimetre. The effort and smoothness terms are small
-    penalties on the action; a termination costs ``termination``.
+    error), β = ``precision`` and k = ``precision_scale``; it is bounded in (0, 1] so that staying alive is
+    always worth more than crashing. The cost is linear in the error norms, not quadratic: a quadratic cost is
+    flat near the target (exp(−0.1²) = 0.99 against exp(−0.1) = 0.90), so it hardly rewards the last
+    decimetre. The wide kernel ``exp(−cost)`` gives a gradient from metres away; the narrow kernel
+    ``exp(−k·cost)`` (off with β = 0) separates 1 cm from 5 cm, where the wide one changes by only 4 %. The
+    effort and smoothness terms are small penalties on the action; a termination costs ``termination``.
     """
 
     position: float = 1.0  # 1/m
@@ -45,11 +47,19 @@ class RewardWeights:
     effort: float = 0.02  # per mean squared action deviation from trim
     smoothness: float = 0.02  # per mean squared action change
     termination: float = 50.0  # one-off penalty on a termination
+    precision: float = 0.0  # share β of the narrow kernel in the tracking term, in [0, 1]
+    precision_scale: float = 10.0  # how much narrower the narrow kernel is (k >= 1)
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise ValueError(f"reward weight {name!r} must be a real number, got {value!r}")
             if not (np.isfinite(value) and value >= 0.0):
                 raise ValueError(f"reward weight {name!r} must be finite and >= 0, got {value}")
+        if self.precision > 1.0:
+            raise ValueError(f"reward weight 'precision' must be in [0, 1], got {self.precision}")
+        if self.precision_scale < 1.0:
+            raise ValueError(f"reward weight 'precision_scale' must be >= 1, got {self.precision_scale}")
 
 
 @dataclass(frozen=True)
@@ -166,6 +176,80 @@ def get_spec(name: str) -> VehicleSpec:
     return _SPECS[name]
 
 
+# ----------------------------------------------------------------------------------------------------------------
+# Input checks shared by the single env, the VectorEnv and the reset options. A rejected input raises before
+# anything (state, random generators, disturbance processes) changes.
+
+#: How far an explicit initial attitude may be from a rotation: ``|‖q‖ − 1|`` for a quaternion, the largest
+#: entry of ``RᵀR − I`` for a matrix (float32 round trips stay far inside it; a scaled or sheared one does not).
+ATTITUDE_TOLERANCE = 1e-6
+
+
+def _is_real(value: Any) -> bool:
+    """Whether ``value`` is a real scalar number (not a bool, string, complex or array)."""
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool | np.bool_)
+
+
+def _real_array(value: Any, name: str) -> np.ndarray:
+    """``value`` as a float64 array; complex, boolean or non-numeric entries raise (never silently dropped)."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # e.g. a ragged nested list
+        raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from exc
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"{name} must be an array of real numbers, got dtype {arr.dtype} ({value!r})")
+    return arr.astype(np.float64)
+
+
+def check_actions(action: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """Actions as float64 of exactly ``shape``, real and finite (clipping to [-1, 1] happens later).
+
+    Raises:
+        ValueError: For a complex or non-numeric action (its imaginary part must not be dropped), the wrong
+            shape, or a NaN or infinite entry.
+    """
+    a = _real_array(action, "action")
+    if a.shape != tuple(shape):
+        raise ValueError(f"action must have shape {tuple(shape)}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError("action must be finite (got NaN or inf)")
+    return a
+
+
+def _check_state(value: Any, vehicle: ModuleType, params: Any, size: int) -> np.ndarray:
+    """An explicit initial state, validated and projected (see :meth:`RotorcraftSim.check_reset_options`)."""
+    name = "options['initial_state']"
+    state = _real_array(value, name)
+    if state.shape != (size,):
+        raise ValueError(f"{name} must be a state vector of shape ({size},) for these params, got shape {state.shape}")
+    if not np.all(np.isfinite(state)):
+        raise ValueError(f"{name} must be finite, got NaN or inf at indices {np.flatnonzero(~np.isfinite(state))}")
+    # The checks run on the state as given: the projection would turn a zero quaternion into NaN and any
+    # matrix into a rotation, hiding the mistake. Huge entries overflow to inf, which fails the checks.
+    if hasattr(vehicle, "quaternion"):
+        with np.errstate(over="ignore", invalid="ignore"):
+            norm = float(np.linalg.norm(vehicle.quaternion(state)))
+        if not abs(norm - 1.0) <= ATTITUDE_TOLERANCE:
+            raise ValueError(
+                f"{name}: the quaternion must have unit norm (within {ATTITUDE_TOLERANCE}), got norm {norm}"
+            )
+    else:
+        R = vehicle.rotation(state)
+        with np.errstate(over="ignore", invalid="ignore"):
+            off = float(np.max(np.abs(R.T @ R - np.eye(3))))
+            det = float(np.linalg.det(R))
+        if not (off <= ATTITUDE_TOLERANCE and det > 0.0):
+            raise ValueError(
+                f"{name}: the attitude R must be a rotation matrix (RᵀR = I within {ATTITUDE_TOLERANCE}, det +1), "
+                f"got max |RᵀR − I| = {off:.3g}, det = {det:.6g}"
+            )
+    if getattr(params, "has_motor_lag", False):
+        speeds = vehicle.rotor_speeds(state, params)
+        if np.any(speeds < 0.0):
+            raise ValueError(f"{name}: the rotor speeds must be >= 0 (rad/s), got {speeds}")
+    return vehicle.project(state)
+
+
 # Observation blocks common to all vehicles: name -> (size, half-width bound of the Box).
 def _base_blocks(limits: Limits) -> tuple[list[tuple[str, int, float]], list[tuple[str, int, float]]]:
     """The observation blocks before and after the vehicle's extras: (name, size, half-width of the Box)."""
@@ -212,15 +296,27 @@ class RotorcraftSim:
         reward_weights: RewardWeights,
         disturbances: Disturbances | None = None,
     ) -> None:
-        if not (np.isfinite(control_hz) and control_hz > 0):
-            raise ValueError(f"control_hz must be > 0, got {control_hz}")
-        if not (np.isfinite(physics_hz) and physics_hz >= control_hz):
-            raise ValueError(f"physics_hz must be >= control_hz ({control_hz}), got {physics_hz}")
+        if not (_is_real(control_hz) and math.isfinite(control_hz) and control_hz > 0):
+            raise ValueError(f"control_hz must be a finite number > 0 (Hz), got {control_hz!r}")
+        if not (_is_real(physics_hz) and math.isfinite(physics_hz) and physics_hz >= control_hz):
+            raise ValueError(
+                f"physics_hz must be a finite number >= control_hz ({control_hz}) (Hz), got {physics_hz!r}"
+            )
         ratio = physics_hz / control_hz
         if abs(ratio - round(ratio)) > 1e-9:
             raise ValueError(f"physics_hz ({physics_hz}) must be an integer multiple of control_hz ({control_hz})")
-        if num_envs < 1:
-            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        # An int, not anything >= 1: 2.5 would silently run 2 rows.
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        # RK4 on the motor lag ω̇ = (ω_cmd − ω)/τ is unstable for a step h > 2.785·τ; τ >= h keeps a margin (a
+        # lag faster than the physics step is not resolved by it anyway).
+        tau = getattr(params, "motor_time_constant", 0.0)
+        physics_dt = 1.0 / physics_hz
+        if 0.0 < tau < physics_dt * (1.0 - 1e-12):
+            raise ValueError(
+                f"params.motor_time_constant must be 0 (no lag) or >= the physics step 1/physics_hz = {physics_dt:g} s "
+                f"(RK4 is unstable for a faster lag), got {tau!r}; raise physics_hz or the time constant"
+            )
         self.spec = spec
         self.task = task
         self.params = params
@@ -261,13 +357,14 @@ class RotorcraftSim:
         self.prev_action = np.repeat(self.trim_action[None], n, axis=0)
         self.setpoint_rotation = np.repeat(np.eye(3)[None], n, axis=0)
         self._diverged = np.zeros(n, dtype=bool)
+        self._initial_state_scale = 1.0
         # Constants of the compiled observation/reward pass (see _step_rows).
         self._obs_high64 = self.obs_high.astype(np.float64)
         lim, w = self.limits, self.weights
         self._constants = np.array(
             [w.position, w.attitude, w.velocity, w.rates, w.effort, w.smoothness, w.termination,
              lim.position_error, lim.tilt is not None, np.cos(lim.tilt) if lim.tilt is not None else 0.0,
-             lim.speed, lim.body_rates], dtype=np.float64,
+             lim.speed, lim.body_rates, w.precision, w.precision_scale], dtype=np.float64,
         )  # fmt: skip
         self._no_extras = np.zeros((n, 0))
         self._ref_cache: np.ndarray | None = None
@@ -310,16 +407,31 @@ class RotorcraftSim:
             ref = Reference.setpoint(ref.position, self.setpoint_rotation[rows])
         return ref
 
+    @property
+    def initial_state_scale(self) -> float:
+        """Factor in [0, 1] on the half-widths of the random initial state (1: the task's distribution).
+
+        A training curriculum starts small, so an untrained policy first meets states it can learn to hold,
+        and widens to 1 (see ``curriculum`` in :mod:`rwvtol_gym.training`). At 1 the draws are the task's own,
+        bit for bit; evaluation always runs at 1.
+        """
+        return self._initial_state_scale
+
+    @initial_state_scale.setter
+    def initial_state_scale(self, value: float) -> None:
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ValueError(f"initial_state_scale must be a real number in [0, 1], got {value!r}")
+        if not 0.0 <= value <= 1.0:
+            raise ValueError(f"initial_state_scale must be in [0, 1], got {value}")
+        self._initial_state_scale = float(value)
+
     def reset_rows(self, rows: np.ndarray, rngs: list[np.random.Generator], options: dict | None) -> None:
         """Draw new episodes for ``rows`` (indices), one generator per row.
 
         Options (validated): ``initial_state`` — ``"nominal"`` pins the task's nominal state (the report's
         initial condition for ``Track``), or an explicit state vector of the vehicle's layout.
         """
-        options = dict(options or {})
-        pinned = options.pop("initial_state", None)
-        if options:
-            raise ValueError(f"unknown reset option(s) {sorted(options)}; allowed: ['initial_state']")
+        pinned = self.check_reset_options(options)  # before any draw: a rejected reset leaves no trace
         v = self.vehicle
         nom, rng_ = self.task.nominal, self.task.ranges
         for row, rng in zip(rows, rngs, strict=True):
@@ -328,20 +440,13 @@ class RotorcraftSim:
             base = np.eye(3) if self.task.setpoint_rotation is None else self.task.setpoint_rotation
             self.setpoint_rotation[row] = base @ spatial.euler_zyx_to_rot(euler_d)
             if isinstance(pinned, str):
-                if pinned != "nominal":
-                    raise ValueError(f"options['initial_state'] must be 'nominal' or a state vector, got {pinned!r}")
                 offsets = [np.zeros(3)] * 4
             elif pinned is not None:
-                state = np.asarray(pinned, dtype=float)
-                if state.shape != self.state.shape[1:] or not np.all(np.isfinite(state)):
-                    raise ValueError(
-                        f"options['initial_state'] must be a finite state of shape {self.state.shape[1:]}, "
-                        f"got shape {state.shape}"
-                    )
-                self.state[row] = v.project(state)
+                self.state[row] = pinned
                 continue
             else:
-                offsets = [rng.uniform(-np.asarray(w), np.asarray(w)) for w in
+                scale = self._initial_state_scale
+                offsets = [rng.uniform(-scale * np.asarray(w), scale * np.asarray(w)) for w in
                            (rng_.position, rng_.velocity, rng_.euler, rng_.body_rates)]  # fmt: skip
             ref0 = self.task.trajectory(np.zeros(1))
             p = np.asarray(nom.position) + offsets[0]
@@ -362,6 +467,32 @@ class RotorcraftSim:
                 kin = self.dist.noisy_kinematics(self.vehicle.kinematics(self.state), rows)
                 obs = _observe_rows(kin, self._extras(), self._reference_rows(), self._obs_high64)
                 self.dist.push_observation(obs, rows, reset=True)
+
+    def check_reset_options(self, options: dict | None) -> str | np.ndarray | None:
+        """Validate reset ``options`` without changing anything; returns the ``initial_state`` to use.
+
+        Returns:
+            ``None`` (random initial states), ``"nominal"``, or the explicit state after the vehicle's attitude
+            projection.
+
+        Raises:
+            ValueError: For an unknown option, or an ``initial_state`` that is neither ``"nominal"`` nor a real,
+                finite state of the vehicle's length whose attitude is a rotation: a unit quaternion (the
+                hexacopter) or an orthonormal R with det +1, to :data:`ATTITUDE_TOLERANCE`.
+        """
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"options must be a dict or None, got {type(options).__name__}")
+        options = dict(options or {})
+        pinned = options.pop("initial_state", None)
+        if options:
+            raise ValueError(f"unknown reset option(s) {sorted(options)}; allowed: ['initial_state']")
+        if pinned is None:
+            return None
+        if isinstance(pinned, str):
+            if pinned != "nominal":
+                raise ValueError(f"options['initial_state'] must be 'nominal' or a state vector, got {pinned!r}")
+            return pinned
+        return _check_state(pinned, self.vehicle, self.params, self.state.shape[1])
 
     # ----------------------------------------------------------------------------------------------------------
     def step(
@@ -532,7 +663,7 @@ _INFO_KEYS = (
     "position_error", "attitude_error", "velocity_error", "rate_error",
 )  # fmt: skip
 (_W_POS, _W_ATT, _W_VEL, _W_RATES, _W_EFFORT, _W_SMOOTH, _W_TERM, _LIM_POS, _HAS_TILT, _COS_TILT, _LIM_SPEED,
- _LIM_RATES) = range(12)  # fmt: skip
+ _LIM_RATES, _W_PRECISION, _PRECISION_SCALE) = range(14)  # fmt: skip
 
 
 @row_loop
@@ -689,7 +820,13 @@ def _step_rows(kin, extras, ref, state, diverged, action, prev_action, trim, hig
             effort += d * d
             d = action[i, j] - prev_action[i, j]
             smooth += d * d
-        tracking = 0.0 if terminated else math.exp(-cost)
+        if terminated:
+            tracking = 0.0
+        elif c[_W_PRECISION] == 0.0:  # the wide kernel alone (v0's reward, bit for bit)
+            tracking = math.exp(-cost)
+        else:
+            beta = c[_W_PRECISION]
+            tracking = (1.0 - beta) * math.exp(-cost) + beta * math.exp(-c[_PRECISION_SCALE] * cost)
         r_effort = -c[_W_EFFORT] * (effort / n_act)
         r_smooth = -c[_W_SMOOTH] * (smooth / n_act)
         r_term = -c[_W_TERM] if terminated else 0.0

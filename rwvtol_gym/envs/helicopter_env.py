@@ -61,7 +61,7 @@ class HelicopterEnv(RotorcraftEnv):
 
     ## Description
     A conventional helicopter commanded through main-rotor thrust, the two flapping angles of the tip-path
-    plane and the tail-rotor thrust. Dynamics: PHYSICS.md §1 re-expressed in the z-up world / FLU body frame,
+    plane and the tail-rotor thrust. Dynamics: docs/physics.md §1 re-expressed in the z-up world / FLU body frame,
     with momentum drag, separate hub heights and the main-rotor reaction torque of the default ``xcell60``
     preset (X-Cell 60 SE, 8.2 kg), RK4 at ``physics_hz`` with the action held over each control period.
 

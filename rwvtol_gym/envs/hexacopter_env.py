@@ -1,4 +1,4 @@
-"""``rwvtol/Hexacopter-Hover-v0`` and ``rwvtol/Hexacopter-Track-v0``: the six-rotor hexacopter."""
+"""``rwvtol/Hexacopter-Hover-v1`` and ``rwvtol/Hexacopter-Track-v1``: the six-rotor hexacopter."""
 
 from __future__ import annotations
 
@@ -60,7 +60,7 @@ class HexacopterEnv(RotorcraftEnv):
     """Hexacopter driven by its six rotor speeds (report §3.3; Alaimo et al. 2013).
 
     ## Description
-    A flat hexacopter with three counter-rotating rotor pairs. Dynamics: PHYSICS.md §2 (quaternion attitude,
+    A flat hexacopter with three counter-rotating rotor pairs. Dynamics: docs/physics.md §2 (quaternion attitude,
     allocation derived from the rotor geometry, rotor gyroscopic torque, first-order motor lag in the default
     ``firefly`` preset), RK4 at ``physics_hz`` with the action held over each control period. Default
     airframe: the AscTec Firefly of RotorS (1.5 kg, motor time constant 25 ms).
@@ -139,11 +139,14 @@ class HexacopterEnv(RotorcraftEnv):
     | disturbances   | see Disturbances   | None (off) | disturbance / mismatch options                |
 
     ## Version History
+    * v1: The ``firefly`` preset's yaw inertia I_zz corrected from RotorS's 0.0977 kg·m², which violates the
+      rigid-body triangle inequality, to I_xx + I_yy = 0.0806492 kg·m² (docs/physics.md §4). v0 is no longer
+      registered: no rigid body has its inertia.
     * v0: Initial version.
 
     Example:
         >>> import gymnasium as gym, rwvtol_gym
-        >>> env = gym.make("rwvtol/Hexacopter-Hover-v0")
+        >>> env = gym.make("rwvtol/Hexacopter-Hover-v1")
         >>> obs, info = env.reset(seed=0)
         >>> obs.shape
         (51,)

@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from rwvtol_gym.disturbances import Disturbances, resolve
-from rwvtol_gym.envs.core import TERMINATION_REASONS, RewardWeights, RotorcraftSim, Task, VehicleSpec
+from rwvtol_gym.envs.core import TERMINATION_REASONS, RewardWeights, RotorcraftSim, Task, VehicleSpec, check_actions
 from rwvtol_gym.envs.render import Renderer
 
 
@@ -30,12 +30,28 @@ def resolve_params(spec: VehicleSpec, params: Any) -> Any:
     return params
 
 
+def check_observation_width(obs: Any, size: int) -> np.ndarray:
+    """``obs`` as an array after checking it is ``(size,)`` or ``(N, size)``.
+
+    A flat reshape would re-cut, say, a batch of 45 Hexacopter observations (width 51) into 51 observations of
+    width 45 without an error.
+    """
+    arr = np.asarray(obs)
+    if arr.ndim not in (1, 2) or arr.shape[-1] != size:
+        raise ValueError(f"observation must have shape ({size},) or (N, {size}), got {arr.shape}")
+    return arr
+
+
 def resolve_weights(reward_weights: RewardWeights | dict | None) -> RewardWeights:
     """Reward weights from a :class:`RewardWeights`, a dict of overrides, or ``None`` (defaults)."""
     if reward_weights is None:
         return RewardWeights()
     if isinstance(reward_weights, RewardWeights):
         return reward_weights
+    if not isinstance(reward_weights, dict):
+        raise ValueError(
+            f"reward_weights must be a RewardWeights, a dict of its fields or None, got {type(reward_weights).__name__}"
+        )
     allowed = set(RewardWeights.__dataclass_fields__)
     unknown = set(reward_weights) - allowed
     if unknown:
@@ -69,7 +85,7 @@ class RotorcraftEnv(gym.Env):
         render_mode: str | None = None,
         disturbances: Disturbances | dict | str | None = None,
     ) -> None:
-        if task not in self.task_factories:
+        if not isinstance(task, str) or task not in self.task_factories:
             raise ValueError(f"task must be one of {sorted(self.task_factories)}, got {task!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
@@ -113,13 +129,26 @@ class RotorcraftEnv(gym.Env):
         return self.command_to_action(self.sim.vehicle.inputs_to_command(inputs, self.params))
 
     def decode_observation(self, obs: np.ndarray) -> dict[str, Any]:
-        """Physical quantities of observations, batch-first (see :meth:`RotorcraftSim.decode_observation`)."""
-        return self.sim.decode_observation(obs)
+        """Physical quantities of observations, batch-first (see :meth:`RotorcraftSim.decode_observation`).
+
+        Raises:
+            ValueError: If ``obs`` is not ``(obs_dim,)`` or ``(N, obs_dim)`` of this env's width.
+        """
+        return self.sim.decode_observation(check_observation_width(obs, self.sim.obs_size))
 
     @property
     def state(self) -> np.ndarray:
         """The vehicle's full physical state (copy), layout as in its vehicle module."""
         return self.sim.state[0].copy()
+
+    @property
+    def initial_state_scale(self) -> float:
+        """Factor on the random initial state's half-widths (a curriculum knob); see :class:`RotorcraftSim`."""
+        return self.sim.initial_state_scale
+
+    @initial_state_scale.setter
+    def initial_state_scale(self, value: float) -> None:
+        self.sim.initial_state_scale = value
 
     @property
     def time(self) -> float:
@@ -128,6 +157,7 @@ class RotorcraftEnv(gym.Env):
 
     # --- Gymnasium API ----------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        self.sim.check_reset_options(options)  # before reseeding: a rejected reset leaves no trace
         super().reset(seed=seed)
         self.sim.reset_rows(np.array([0]), [self.np_random], options)
         if self._renderer is not None:
@@ -138,9 +168,7 @@ class RotorcraftEnv(gym.Env):
         return obs, self._get_reset_info()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
-        a = np.asarray(action, dtype=float)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        a = check_actions(action, self.action_space.shape)
         obs, reward, terminated, info = self.sim.step(a[None])
         reason = int(info["termination_reason"][0])
         out = {k: float(v[0]) if v.ndim == 1 else v[0].copy() for k, v in info.items() if k != "termination_reason"}

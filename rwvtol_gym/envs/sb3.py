@@ -21,7 +21,7 @@ def make_sb3_vec_env(env_id: str, n_envs: int, seed: int | None = None, **kwargs
     """An SB3 VecEnv of ``n_envs`` vehicles for a registered ``rwvtol/*`` id.
 
     Args:
-        env_id: A registered id, e.g. ``"rwvtol/Hexacopter-Hover-v0"``.
+        env_id: A registered id, e.g. ``"rwvtol/Hexacopter-Hover-v1"``.
         n_envs: Number of vehicles in the batch.
         seed: Seed of row 0 (row ``i`` gets ``seed + i``).
         **kwargs: Overrides of the registered env kwargs.

@@ -60,7 +60,7 @@ class TiltQuadEnv(RotorcraftEnv):
     ## Description
     A "+" quadrotor whose four propeller groups tilt about their arms. With the tilts it can produce force
     in any direction of the body and so hold position and attitude independently: the ``Hover`` task asks
-    for a random *tilted* pose, a task an ordinary multirotor cannot do. Dynamics: PHYSICS.md §3 (the
+    for a random *tilted* pose, a task an ordinary multirotor cannot do. Dynamics: docs/physics.md §3 (the
     report's simplified model with corrected F(α), τ(α) and ω×Iω kept), RK4 at ``physics_hz`` with the
     action held over each control period. Default airframe: the ``realistic`` preset (2.62 kg).
 

@@ -2,7 +2,7 @@
 
 Registered as each id's ``vector_entry_point``::
 
-    envs = gym.make_vec("rwvtol/Hexacopter-Hover-v0", num_envs=64, vectorization_mode="vector_entry_point")
+    envs = gym.make_vec("rwvtol/Hexacopter-Hover-v1", num_envs=64, vectorization_mode="vector_entry_point")
 
 Row ``i`` seeded with ``seed + i`` reproduces a single env reset with ``seed + i`` (as ``SyncVectorEnv`` seeds).
 """
@@ -17,8 +17,14 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from rwvtol_gym.envs.core import TERMINATION_REASONS, RotorcraftSim
-from rwvtol_gym.envs.rotorcraft_env import RotorcraftEnv, resolve_disturbances, resolve_params, resolve_weights
+from rwvtol_gym.envs.core import TERMINATION_REASONS, RotorcraftSim, check_actions
+from rwvtol_gym.envs.rotorcraft_env import (
+    RotorcraftEnv,
+    check_observation_width,
+    resolve_disturbances,
+    resolve_params,
+    resolve_weights,
+)
 
 
 class RotorcraftVectorEnv(VectorEnv):
@@ -49,10 +55,18 @@ class RotorcraftVectorEnv(VectorEnv):
         render_mode: str | None = None,
         disturbances: Any = None,
     ) -> None:
-        mode = AutoresetMode(autoreset_mode)
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            mode = None
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
-            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
-        if task not in env_class.task_factories:
+            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {autoreset_mode!r}")
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int | np.integer)
+            or max_episode_steps < 1
+        ):  # fmt: skip
+            raise ValueError(f"max_episode_steps must be an integer >= 1 or None, got {max_episode_steps!r}")
+        if not isinstance(task, str) or task not in env_class.task_factories:
             raise ValueError(f"task must be one of {sorted(env_class.task_factories)}, got {task!r}")
         if render_mode is not None:
             raise ValueError("the VectorEnv does not render; use a single env with render_mode")
@@ -80,11 +94,18 @@ class RotorcraftVectorEnv(VectorEnv):
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(self.sim.action_size,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        if max_episode_steps is not None and max_episode_steps < 1:
-            raise ValueError(f"max_episode_steps must be >= 1 or None, got {max_episode_steps}")
         self.max_episode_steps = max_episode_steps
         self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
+
+    @property
+    def initial_state_scale(self) -> float:
+        """Factor on the random initial state's half-widths (a curriculum knob); see :class:`RotorcraftSim`."""
+        return self.sim.initial_state_scale
+
+    @initial_state_scale.setter
+    def initial_state_scale(self, value: float) -> None:
+        self.sim.initial_state_scale = value
 
     # the same public maps as the single env, batch-first
     def action_to_command(self, action: np.ndarray) -> np.ndarray:
@@ -96,28 +117,54 @@ class RotorcraftVectorEnv(VectorEnv):
         return self.sim.command_to_action(command)
 
     def decode_observation(self, obs: np.ndarray) -> dict[str, Any]:
-        """Physical quantities of observations; see :meth:`RotorcraftSim.decode_observation`."""
-        return self.sim.decode_observation(obs)
+        """Physical quantities of observations; see :meth:`RotorcraftEnv.decode_observation`."""
+        return self.sim.decode_observation(check_observation_width(obs, self.sim.obs_size))
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict | None = None
     ) -> tuple[np.ndarray, dict]:
-        """Reset every sub-environment (``options`` may carry a boolean ``reset_mask`` of rows to reset)."""
+        """Reset every sub-environment (``options`` may carry a boolean ``reset_mask`` of rows to reset).
+
+        Everything is validated before anything changes: a rejected call keeps the state and generators.
+        """
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"options must be a dict or None, got {type(options).__name__}")
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
-        rows = np.arange(self.num_envs) if mask is None else np.flatnonzero(np.asarray(mask, dtype=bool))
+        if mask is None:
+            rows = np.arange(self.num_envs)
+        else:
+            m = np.asarray(mask)
+            if m.dtype != np.bool_ or m.shape != (self.num_envs,):
+                raise ValueError(f"options['reset_mask'] must be {self.num_envs} booleans, got {mask!r}")
+            rows = np.flatnonzero(m)
+        self.sim.check_reset_options(options)
+        rngs = {int(i): self._rngs[i] for i in rows}
         if seed is not None:
-            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+            if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+                seeds = [int(seed) + i for i in range(self.num_envs)]
+            elif isinstance(seed, list | tuple):
+                seeds = list(seed)
+            else:
+                raise ValueError(f"seed must be an int, a list of {self.num_envs} seeds or None, got {seed!r}")
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed must be an int or a list of {self.num_envs} seeds, got {len(seeds)}")
             for i in rows:
-                self._rngs[i] = seeding.np_random(seeds[i])[0]
-        self.sim.reset_rows(rows, [self._rngs[i] for i in rows], options)
+                if seeds[i] is not None and (
+                    isinstance(seeds[i], bool) or not isinstance(seeds[i], int | np.integer) or seeds[i] < 0
+                ):  # fmt: skip
+                    raise ValueError(f"seed {i} must be a non-negative integer or None, got {seeds[i]!r}")
+            rngs = {int(i): seeding.np_random(None if seeds[i] is None else int(seeds[i]))[0] for i in rows}
+        self.sim.reset_rows(rows, list(rngs.values()), options)
+        for i, rng in rngs.items():
+            self._rngs[i] = rng
         self._autoreset[rows] = False
         return self.sim.observe(), {}
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
-        actions = np.asarray(actions, dtype=float)
+        # Validated before the autoreset below draws the waiting rows' new episodes: a rejected call must not
+        # consume their random numbers.
+        actions = check_actions(actions, (self.num_envs, self.sim.action_size))
         sim = self.sim
         resetting = np.flatnonzero(self._autoreset)
         if resetting.size:  # NEXT_STEP: these rows ended last step; they reset now instead of stepping

@@ -7,7 +7,9 @@ stays the numpy reference; tests/test_compiled.py checks each against it):
 - :func:`project_rotation`: the polar factor of ``M`` — the nearest rotation in the Frobenius norm, the same
   matrix as :func:`rwvtol_gym.spatial.project_to_so3` (SVD with the determinant fix) — computed by Newton–Schulz
   iteration when ``M`` is close to a rotation (always, after an integrator step) and by that SVD otherwise;
-- :func:`normalize_quaternion` and :func:`quaternion_to_rotation` (``spatial.normalize_quat``, ``quat_to_rot``);
+- :func:`normalize_quaternion` (``spatial.normalize_quat``) and :func:`quaternion_to_rotation`, the one
+  implementation of ``R(q)``: :func:`rwvtol_gym.spatial.quat_to_rot` calls it through
+  :func:`quaternion_rows_to_rotation`;
 - :func:`kinematics`: the Python side of each vehicle's ``kinematics(state)`` rows (p, ṗ, R, ω).
 """
 
@@ -119,6 +121,15 @@ def quaternion_to_rotation(q0: float, q1: float, q2: float, q3: float) -> tuple[
         2.0 * (q0 * q1 + q2 * q3),
         q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3,
     )
+
+
+@row_kernel
+def quaternion_rows_to_rotation(q: np.ndarray, out: np.ndarray) -> None:
+    """Rows ``q`` ``(N, 4)`` to row-major ``R(q)`` rows ``out`` ``(N, 9)``: :func:`rwvtol_gym.spatial.quat_to_rot`."""
+    for i in range(q.shape[0]):
+        R = quaternion_to_rotation(q[i, 0], q[i, 1], q[i, 2], q[i, 3])
+        for j in range(9):
+            out[i, j] = R[j]
 
 
 #: Layout of :func:`kinematics` rows (every vehicle): world position, world velocity, R row-major, body rates.

@@ -1,4 +1,4 @@
-"""Single-main-rotor helicopter with a tail rotor (report §3.2, §4.2; PHYSICS.md §1), in the z-up frame.
+"""Single-main-rotor helicopter with a tail rotor (report §3.2, §4.2; docs/physics.md §1), in the z-up frame.
 
 Frames. The report writes the model in an inertial NED frame with a body frame x forward, y right, z down
 (FRD). This module re-expresses it ONCE in the project's frames: world z up, body x forward, y left, z up
@@ -23,7 +23,7 @@ Inputs (``INPUT_SIZE = 4``): ``(T, a, b, T_t)`` = main-rotor thrust (N, along +z
 longitudinal and lateral flapping of the tip-path plane (rad, small), tail-rotor thrust (N; positive pushes
 the tail to the left, the report's ``f_t = (0, -T_t, 0)`` in FRD).
 
-Equations (report §3.2 with Ṙ corrected, PHYSICS.md §0 finding 1)::
+Equations (report §3.2 with Ṙ corrected, docs/physics.md §0 finding 1)::
 
     ẋ = R v;   m v̇ = −m ω×v + F_B;   Ṙ = R S(ω);   J ω̇ = −ω×Jω + τ_B.
 
@@ -50,7 +50,7 @@ For the X-Cell 60 at hover this is ≈ 6.24 N·m, cancelled by ≈ 6.85 N of tai
 
 Momentum drag. ``Q = ρ A v_i`` with the hover induced velocity ``v_i = √(T/(2ρA))`` gives
 ``Q = √(ρ A T / 2)`` [derived]; ``momentum_drag=None`` evaluates it at ``T = m g`` (9.56 kg/s for the
-X-Cell, PHYSICS.md §4). The report's preset uses the author's ``Q = 0.1·√(m g)``.
+X-Cell, docs/physics.md §4). The report's preset uses the author's ``Q = 0.1·√(m g)``.
 
 Presets and sources:
 
@@ -60,7 +60,7 @@ Presets and sources:
   linear model has no ``T·Σ_T`` pitching moment, which ``l_m ≠ 0`` would add) and ``l_t = −0.75`` m (the
   X-Cell's 0.91 m scaled by ``(4.5/8.2)^{1/3}``, mass to length). ``h`` keeps the author's NED sign,
   ``h_m = h_t = +0.001`` (hub 1 mm *below* the CoM): that is the sign for which ``place`` reproduces the
-  report's K1, K2 (PHYSICS.md §1). Reaction torque off, so the hover tail thrust is zero.
+  report's K1, K2 (docs/physics.md §1). Reaction torque off, so the hover tail thrust is zero.
 - ``xcell60``: Miniature Aircraft X-Cell 60 SE (V. Gavrilets, "Dynamic model for a miniature aerobatic
   helicopter", Handbook of UAVs, Springer 2015, via a public model of it): m 8.2 kg,
   ``J = diag(0.18, 0.34, 0.28)``, hub 0.235 m above the CoM, tail rotor 0.91 m aft and 0.08 m above,
@@ -80,7 +80,7 @@ tail's side force is not cancelled by the lateral flapping that balances its rol
 hovers rolled by ≈ 0.056 rad (3.2°); the ``report`` preset hovers level with ``T = m g`` and zero flapping
 and tail thrust.
 
-Linearised model (report §4.2 corrected, PHYSICS.md §1) in the z-up frame, see :func:`linear_model`.
+Linearised model (report §4.2 corrected, docs/physics.md §1) in the z-up frame, see :func:`linear_model`.
 
 Implementation. The equations above are written once, in numba-compiled kernels over one state row
 (``_body_wrench``, ``_derivative_row``); :func:`derivative`, :func:`body_wrench`, :func:`rotor_torque` and
@@ -187,7 +187,8 @@ class Params:
                 continue
             if f.name == "momentum_drag" and value is None:
                 continue
-            if not isinstance(value, (int, float, np.integer, np.floating)) or not math.isfinite(value):
+            real = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+            if not real or not math.isfinite(value):
                 raise ValueError(f"{f.name} must be a finite number, got {value!r}")
         _require(self.mass > 0.0, "mass", self.mass, "> 0")
         for name in ("inertia_xx", "inertia_yy", "inertia_zz"):
@@ -790,7 +791,7 @@ def inputs_from_wrench(wrench: np.ndarray, params: Params) -> np.ndarray:
 
 # ----- linearised model -----
 def linear_model(params: Params) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """The report's decoupled near-hover model (§4.2, corrected: PHYSICS.md §1) in the z-up frame.
+    """The report's decoupled near-hover model (§4.2, corrected: docs/physics.md §1) in the z-up frame.
 
     States per channel are in :data:`LINEAR_CHANNELS` (world position and velocity, small ZYX Euler angles
     with ``η̇ ≈ ω``), inputs in :data:`LINEAR_INPUTS`. With ``h = z_m`` (main hub above the CoM),
@@ -801,7 +802,7 @@ def linear_model(params: Params) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         altitude      v̇_z = −(Q/m) v_z + (T − T_trim)/m
         yaw           ω̇3 = Γ3/J_zz
 
-    This is the NED table of PHYSICS.md under ``x_zup = S x_ned`` with the signs of
+    This is the NED table of docs/physics.md under ``x_zup = S x_ned`` with the signs of
     :data:`NED_CHANNEL_SIGNS` (``A_zup = S A_ned S``, ``B_zup = s_u S B_ned``), using ``h_ned = −h`` and
     ``ε_m = −d``. It is the exact Jacobian of :func:`derivative` at hover when ``h_m = h_t``, ``l_m = y_m = 0``
     and the reaction torque is off (the ``report`` preset). For other airframes it neglects: the yaw-to-

@@ -1,8 +1,8 @@
 """Hexacopter: six fixed-pitch rotors in three counter-rotating pairs (report §3.3; Alaimo et al. 2013).
 
-Frames (DESIGN.md): world z up (gravity −z); body x forward, y left, z up along the thrust. The attitude is a
-unit quaternion ``q = (q0, q1, q2, q3)`` (Hamilton, scalar first, body → world) as in the report; ``R(q)`` is
-the report's matrix ``Q`` and ``ν = (p, q, r)`` are body rates.
+Frames (docs/physics.md, Conventions): world z up (gravity −z); body x forward, y left, z up along the thrust.
+The attitude is a unit quaternion ``q = (q0, q1, q2, q3)`` (Hamilton, scalar first, body → world) as in the
+report; ``R(q)`` is the report's matrix ``Q`` and ``ν = (p, q, r)`` are body rates.
 
 Geometry. Rotor ``i`` sits at ``l·(cos θ_i, sin θ_i, 0)`` in body axes and spins about ``+z_B`` with sign
 ``s_i`` (+1: counter-clockwise seen from above). The allocation (mixer) is DERIVED from this geometry, not
@@ -10,13 +10,13 @@ typed in: rotor i produces the force ``(0, 0, k ω_i²)`` at its hub, so ``r_i �
 ``τ_x = Σ k l sin θ_i ω_i²`` and ``τ_y = −Σ k l cos θ_i ω_i²``; its reaction torque about ``z_B`` is
 ``−s_i (b ω_i² + I_r ω̇_i)`` (the motor drives the rotor against its drag and accelerates it; the body gets
 the opposite torque). For the report's layout, ``θ_i = (i−1)·60°`` and ``s = (+1, −1, +1, −1, +1, −1)``,
-this reproduces the corrected formulas of PHYSICS.md §2 (the report's 3/4 and 1/4 coefficients are typos):
+this reproduces the corrected formulas of docs/physics.md §2 (the report's 3/4 and 1/4 coefficients are typos):
 
     τ_x = (√3/2)·k·l·(ω2² + ω3² − ω5² − ω6²)
     τ_y = k·l·(−ω1² − ½ω2² + ½ω3² + ω4² + ½ω5² − ½ω6²)
     τ_z = −Σ s_i·(b·ω_i² + I_r·ω̇_i)
 
-Model (PHYSICS.md §2)::
+Model (docs/physics.md §2)::
 
     T = k Σ ω_i²
     m ξ̈ = −m g e3 + R(q)·(0, 0, T)
@@ -59,23 +59,28 @@ motor_time_constant=0.0)`` (a state built for one variant does not fit the other
 
 Sources of the parameters:
 - ``report``: the author's parameter file (GitHub ``zlingBryan/GIT_RWVTOLs``, Luukkonen 2011 quadrotor
-  numbers, PHYSICS.md §4): m 0.468 kg, I = 8.8e−3·I₃ kg·m², I_r 3.36e−5 kg·m², k 2.98e−6 N·s², b 1.14e−7
+  numbers, docs/physics.md §4): m 0.468 kg, I = 8.8e−3·I₃ kg·m², I_r 3.36e−5 kg·m², k 2.98e−6 N·s², b 1.14e−7
   N·m·s², l 0.225 m, no motor lag, the report's layout (rotors at 0°, 60°, …). The report gives no speed
   limit; ``ω_max = 1000 rad/s`` is chosen (3.9× hover thrust; hover ω ≈ 506.7 rad/s and the report's closed
   loop peaks at ≈ 556 rad/s, so the limit never binds on the report's task).
 - ``firefly``: AscTec Firefly of RotorS (``rotors_description/urdf/firefly.xacro``): m 1.5 kg,
-  I = diag(0.0347563, 0.0458929, 0.0977) kg·m², arm 0.215 m, motor constant k 8.54858e−6 N·s², moment
-  constant 0.016 m (so b = 0.016·k), ω_max 838 rad/s, motor time constant 0.025 s (up and down), rotors at
-  30°, 90°, 150°, 210°, 270°, 330° (front-left, left, back-left, back-right, right, front-right) spinning
-  ccw, cw, ccw, cw, ccw, cw, i.e. s = (+1, −1, +1, −1, +1, −1); RotorS's drag moment ``−s·k_m·f`` matches
-  the sign used here. I_r = 4.26e−6 kg·m² is RotorS's rotor box (0.1 × 0.015 × 0.003 m, 5 g) without its
-  ×10 simulation "slowdown" mass. RotorS's rotor hub height (0.037 m) does not change the torques of
-  vertical thrust and is not modelled. Note: RotorS's inertia violates the rigid-body triangle inequality
-  (I_xx + I_yy = 0.0806 < I_zz = 0.0977), so it is not checked here; the equations stay well posed.
+  I = diag(0.0347563, 0.0458929, 0.0806492) kg·m² (I_zz corrected, see below), arm 0.215 m, motor constant
+  k 8.54858e−6 N·s², moment constant 0.016 m (so b = 0.016·k), ω_max 838 rad/s, motor time constant 0.025 s (up
+  and down), rotors at 30°, 90°, 150°, 210°, 270°, 330° (front-left, left, back-left, back-right, right,
+  front-right) spinning ccw, cw, ccw, cw, ccw, cw, i.e. s = (+1, −1, +1, −1, +1, −1); RotorS's drag moment
+  ``−s·k_m·f`` matches the sign used here. I_r = 4.26e−6 kg·m² is RotorS's rotor box (0.1 × 0.015 × 0.003 m,
+  5 g) without its ×10 simulation "slowdown" mass. RotorS's rotor hub height (0.037 m) does not change the
+  torques of vertical thrust and is not modelled. Inertia: RotorS gives I_zz = 0.0977 kg·m², which violates the
+  rigid-body triangle inequality (I_xx + I_yy = 0.0806492 < 0.0977: no mass distribution has these principal
+  moments), and :class:`Params` rejects it. The preset keeps RotorS's I_xx and I_yy and sets
+  ``I_zz = I_xx + I_yy = 0.0806492`` kg·m², the flat-body limit: the physically admissible value nearest to
+  RotorS's (a real Firefly, with its battery below the arms, has a somewhat smaller I_zz; no better-sourced
+  figure was found). This is a correction, not a measurement: the yaw inertia is 17 % below RotorS's.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from functools import lru_cache
 
@@ -133,9 +138,15 @@ class Params:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = np.asarray(getattr(self, f.name), dtype=float)
-            if not np.all(np.isfinite(value)):
-                raise ValueError(f"Params.{f.name} must be finite, got {getattr(self, f.name)}")
+            value = getattr(self, f.name)
+            entries = value if f.name in ("rotor_angles", "spin_directions") else (value,)
+            # Real numbers only: a float conversion would parse strings and drop imaginary parts.
+            real = isinstance(entries, tuple | list) and all(
+                isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool | np.bool_)
+                for v in entries
+            )
+            if not (real and all(math.isfinite(v) for v in entries)):
+                raise ValueError(f"Params.{f.name} must be finite real number(s), got {value!r}")
         positive = ("mass", "inertia_xx", "inertia_yy", "inertia_zz", "thrust_coefficient", "arm_length",
                     "max_rotor_speed")  # fmt: skip
         for name in positive:
@@ -145,6 +156,16 @@ class Params:
         for name in ("rotor_inertia", "drag_coefficient", "motor_time_constant", "gravity"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"Params.{name} must be >= 0, got {getattr(self, name)}")
+        # A rigid body's principal moments obey the triangle inequality (equality: a flat body); the relative
+        # slack admits a sum that rounds just below the third moment.
+        inertia = (self.inertia_xx, self.inertia_yy, self.inertia_zz)
+        for k, name in enumerate(("inertia_xx", "inertia_yy", "inertia_zz")):
+            others = sum(inertia) - inertia[k]
+            if not inertia[k] <= others * (1.0 + 1e-12):
+                raise ValueError(
+                    f"Params.{name} must be <= the sum of the other two principal moments ({others:.6g} kg·m², "
+                    f"the triangle inequality of a rigid body), got {inertia[k]}"
+                )
         if len(self.rotor_angles) != 6:
             raise ValueError(f"Params.rotor_angles must have 6 entries (rad), got {len(self.rotor_angles)}")
         if len(self.spin_directions) != 6 or any(s not in (1, -1) for s in self.spin_directions):
@@ -200,7 +221,7 @@ PRESETS: dict[str, Params] = {
         mass=1.5,
         inertia_xx=0.0347563,
         inertia_yy=0.0458929,
-        inertia_zz=0.0977,
+        inertia_zz=0.0806492,  # RotorS's 0.0977 violates the triangle inequality; see the module docstring
         rotor_inertia=4.26e-6,
         thrust_coefficient=8.54858e-6,
         drag_coefficient=0.016 * 8.54858e-6,
@@ -338,7 +359,7 @@ def params_vector(params: Params) -> np.ndarray:
 
 @row_kernel
 def _derivative_row(x: np.ndarray, u: np.ndarray, e: np.ndarray, has_e: bool, p: np.ndarray, out: np.ndarray) -> None:
-    """``ẋ`` of one state row into ``out`` (PHYSICS.md §2); ``e`` = (world force, body torque) when ``has_e``."""
+    """``ẋ`` of one state row into ``out`` (docs/physics.md §2); ``e`` = (world force, body torque) when ``has_e``."""
     lag = p[_LAG] != 0.0
     # Rotor speeds: states with motor lag (then ω̇ drives the reaction torque I_r ω̇), inputs without. (Indexed,
     # not sliced: a view would cost a reference count per call.)
@@ -466,7 +487,7 @@ def _check_state_size(x: np.ndarray, params: Params) -> int:
 
 
 def derivative(state: np.ndarray, inputs: np.ndarray, params: Params, external: np.ndarray | None = None) -> np.ndarray:
-    """State derivative of the hexacopter (PHYSICS.md §2), batch-first and pure.
+    """State derivative of the hexacopter (docs/physics.md §2), batch-first and pure.
 
     Args:
         state: States, shape ``(..., state_size(params))``.

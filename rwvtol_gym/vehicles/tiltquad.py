@@ -3,13 +3,13 @@
 Four propeller groups sit at the ends of a "+" frame; each can be tilted about its arm by a servo. With the
 four tilt angles the vehicle is fully actuated: position and attitude can be controlled independently.
 
-Frames (DESIGN.md): world z up (gravity −z); body x forward, y left, z up; ``R`` maps body → world; ``ω`` are
-body rates and ``Ṙ = R·S(ω)`` (the report's ``Ṙ = S(ω)R`` is wrong for body rates, PHYSICS.md §0.1).
-Propeller ``i = 1..4`` has the frame ``R_Pi = Rz((i−1)π/2)·Rx(α_i)`` and the origin
+Frames (docs/physics.md, Conventions): world z up (gravity −z); body x forward, y left, z up; ``R`` maps body →
+world; ``ω`` are body rates and ``Ṙ = R·S(ω)`` (the report's ``Ṙ = S(ω)R`` is wrong for body rates,
+docs/physics.md §0.1). Propeller ``i = 1..4`` has the frame ``R_Pi = Rz((i−1)π/2)·Rx(α_i)`` and the origin
 ``O_Pi = Rz((i−1)π/2)·(L, 0, 0)`` in body axes; it tilts about its own x axis (the arm) and spins about its
 own z axis.
 
-Model (PHYSICS.md §3, the report's simplified model with its typos corrected)::
+Model (docs/physics.md §3, the report's simplified model with its typos corrected)::
 
     thrust of propeller i      f_i = σ_i·k_f·w_i·R_Pi·e3,      σ = (+1, −1, +1, −1)
     drag torque of propeller i t_i = −k_m·w_i·R_Pi·e3
@@ -56,14 +56,14 @@ Input layout (``INPUT_SIZE = 8``): ``w_1..w_4`` (rad²/s², signed), ``w_α1..w_
 
 Sources of the parameters:
 - ``report``: the author's own parameter file behind the report (GitHub ``zlingBryan/GIT_RWVTOLs``, via
-  PHYSICS.md §4): m 0.65, I = diag(7.5e−5, 7.5e−5, 1.3e−5), L 0.1, k_f 0.3, k_m 0.1 in normalised units
+  docs/physics.md §4): m 0.65, I = diag(7.5e−5, 7.5e−5, 1.3e−5), L 0.1, k_f 0.3, k_m 0.1 in normalised units
   (k_f = 0.3 is not a physical propeller). The report states no actuator limits; the preset's limits are
   chosen wide so that they never bind on the report's task: ω̄ ∈ [0.1, 10] (hover ω̄ ≈ 2.31, so up to 19×
   hover thrust), |α| ≤ π/2 (thrust horizontal), |α̇| ≤ 50 rad/s (the DFL baseline on that task uses
   ω̄ ∈ [0.91, 3.21], |α| ≤ 0.25 rad, |α̇| ≤ 1.53 rad/s). Its drag-to-thrust-moment ratio k_m/(L·k_f) = 3.3
   (0.18 for the realistic preset) is unphysical: a static tilted hover exists only up to about 0.13 rad of
   roll or pitch before propeller 1 (or 4) would have to stop (:func:`tilted_hover_inputs`).
-- ``realistic``: derived from a public NMPC tilting-quadrotor model (PHYSICS.md §4, unverified against Ryll's
+- ``realistic``: derived from a public NMPC tilting-quadrotor model (docs/physics.md §4, unverified against Ryll's
   airframe): m 2.62 kg, I ≈ diag(0.0302, 0.0302, 0.0596) kg·m², L 0.2828 m, k_f 1.758e−5 N·s², k_m 8.79e−7
   N·m·s², ω̄ ∈ [0.1, 1]·1047 rad/s, |α| ≤ π/3, |α̇| ≤ 6 rad/s; hover ω̄ ≈ 604.6 rad/s.
 """
@@ -144,8 +144,10 @@ class Params:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if not np.isfinite(value):
-                raise ValueError(f"Params.{f.name} must be finite, got {value}")
+            # Real numbers only: np.isfinite would raise a bare TypeError on a string and accept a complex.
+            real = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool | np.bool_)
+            if not (real and np.isfinite(value)):
+                raise ValueError(f"Params.{f.name} must be a finite real number, got {value!r}")
         positive = (
             "mass",
             "inertia_xx",
@@ -657,7 +659,7 @@ def tilted_hover_inputs(rotation_d: np.ndarray, params: Params) -> tuple[np.ndar
     0.05 rad, each solve warm-started from the previous trim, so the solver follows the branch that starts at
     level hover. A few minimum-norm Gauss-Newton steps then make the equations hold to round-off.
 
-    For R_d = Rx(0.1) this gives α ≈ (−0.202, −0.005, +0.191, −0.005) on the realistic preset (PHYSICS.md
+    For R_d = Rx(0.1) this gives α ≈ (−0.202, −0.005, +0.191, −0.005) on the realistic preset (docs/physics.md
     §3: (−0.20, ·, +0.19, ·)) and α ≈ (−0.116, −0.010, +0.218, −0.010) on the report preset, whose
     drag-to-thrust-moment ratio k_m/(L·k_f) = 3.3 is unphysically large (0.18 for the realistic preset).
     Only the tilt of the body z axis matters: yaw about world z needs no trim.

@@ -1,7 +1,7 @@
 # rl-baselines3-zoo format (its strings are evaluated by the zoo itself), mirroring ../ppo.yml.
-# python -m rl_zoo3.train --algo ppo --env rwvtol/Hexacopter-Hover-v0 --gym-packages rwvtol_gym \
+# python -m rl_zoo3.train --algo ppo --env rwvtol/Hexacopter-Hover-v1 --gym-packages rwvtol_gym \
 #     --conf-file agents/hyperparams/zoo/ppo.yml
-rwvtol/Hexacopter-Hover-v0: &rwvtol-ppo
+rwvtol/Hexacopter-Hover-v1: &rwvtol-ppo
   n_envs: 32
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
@@ -14,7 +14,7 @@ rwvtol/Hexacopter-Hover-v0: &rwvtol-ppo
   gae_lambda: 0.95
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.5)"
-rwvtol/Hexacopter-Track-v0: *rwvtol-ppo
+rwvtol/Hexacopter-Track-v1: *rwvtol-ppo
 rwvtol/Helicopter-Hover-v0: *rwvtol-ppo
 rwvtol/Helicopter-Track-v0: *rwvtol-ppo
 rwvtol/TiltQuad-Hover-v0: *rwvtol-ppo
