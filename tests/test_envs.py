@@ -494,3 +494,64 @@ def test_precision_kernel_adds_a_narrow_term_to_the_tracking_reward():
 def test_precision_weights_out_of_range_raise(weights, match):
     with pytest.raises(ValueError, match=match):
         gym.make("rwvtol/Hexacopter-Hover-v1", reward_weights=weights)
+
+
+def test_integral_observation_accumulates_the_observed_position_error():
+    from rwvtol_gym.envs.core import INTEGRAL_LIMIT
+
+    env = gym.make("rwvtol/Hexacopter-Hover-v1", integral_observation=True)
+    plain = gym.make("rwvtol/Hexacopter-Hover-v1")
+    layout = env.unwrapped.observation_layout
+    block, pos = layout["position_error_integral"], layout["position_error"]
+    assert env.observation_space.shape == (plain.observation_space.shape[0] + 3,)
+    obs, _ = env.reset(seed=1)
+    obs_plain, _ = plain.reset(seed=1)
+    np.testing.assert_array_equal(obs[block], 0.0)
+    expected = np.zeros(3)
+    for _ in range(30):
+        action = np.full(6, 0.02, dtype=np.float32)
+        obs, *_ = env.step(action)
+        obs_plain, *_ = plain.step(action)
+        expected = np.clip(expected + obs_plain[pos].astype(float) * 0.01, -INTEGRAL_LIMIT, INTEGRAL_LIMIT)
+        np.testing.assert_array_equal(obs[: block.start], obs_plain)  # the other blocks are untouched
+        np.testing.assert_allclose(obs[block], expected, rtol=1e-6, atol=1e-7)
+    assert np.abs(obs[block]).max() > 0.01
+    obs, _ = env.reset(seed=2)
+    np.testing.assert_array_equal(obs[block], 0.0)  # reset per episode
+
+
+def test_integral_observation_is_clipped_and_vector_rows_equal_single_envs():
+    n, steps = 3, 25
+    envs = gym.make_vec("rwvtol/TiltQuad-Hover-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                        max_episode_steps=10, integral_observation=True)  # fmt: skip
+    singles = [gym.make("rwvtol/TiltQuad-Hover-v0", max_episode_steps=10, integral_observation=True) for _ in range(n)]
+    obs, _ = envs.reset(seed=7)
+    single_obs = [e.reset(seed=7 + i)[0] for i, e in enumerate(singles)]
+    rng = np.random.default_rng(0)
+    done_before = np.zeros(n, dtype=bool)
+    for _ in range(steps):  # through NEXT_STEP autoresets at 10 steps
+        actions = rng.uniform(-1, 1, size=(n, 8)).astype(np.float32)
+        obs, _, terminated, truncated, _ = envs.step(actions)
+        for i, e in enumerate(singles):
+            if done_before[i]:
+                single_obs[i], _ = e.reset()
+            else:
+                single_obs[i], _, te, tr, _ = e.step(actions[i])
+            np.testing.assert_array_equal(obs[i], single_obs[i])
+        done_before = terminated | truncated
+    from rwvtol_gym.envs.core import INTEGRAL_LIMIT
+
+    envs.reset(seed=3)
+    sim = envs.unwrapped.sim
+    sim.state[:, :3] = (2.0, 0.0, 0.0)  # 2 m off in x, inside the flight volume
+    sim.position_error_integral[:] = (INTEGRAL_LIMIT - 0.01, 0.0, 0.0)
+    for _ in range(3):
+        obs, *_ = envs.step(np.zeros((n, 8), np.float32))
+    np.testing.assert_array_equal(sim.position_error_integral[:, 0], INTEGRAL_LIMIT)  # anti-wind-up
+    np.testing.assert_array_equal(obs[:, -3], np.float32(INTEGRAL_LIMIT))
+
+
+@pytest.mark.parametrize("value", ["yes", 1, None])
+def test_integral_observation_must_be_a_bool(value):
+    with pytest.raises(ValueError, match="integral_observation"):
+        gym.make("rwvtol/Hexacopter-Hover-v1", integral_observation=value)

@@ -28,6 +28,24 @@ rwvtol/TiltQuad-Hover-v0:
   env_kwargs: {reward_weights: {attitude: 1.0}}
 rwvtol/Helicopter-Hover-v0:
   n_timesteps: 3000000
+rwvtol/Hexacopter-Hover-v1:
+  # The precise, seed-robust recipe (issue 13). Measured on Hexacopter-Hover (20 evaluation episodes, seeds
+  # 10000..): the defaults above end 4-12 cm off with 5-100 % success depending on the training seed (seed 7:
+  # 5 %, 11.7 cm, a steady 0.13 rad yaw offset). What fixed it, one change at a time on the bad seeds:
+  # - reward precision kernel (0.5·exp(-c) + 0.5·exp(-10c)): seed 7 to 75 %, still 9 cm: the wide kernel
+  #   alone hardly separates 1 cm from 5 cm;
+  # - gSDE exploration (state-dependent noise held 8 steps, log_std -3) and an initial-state curriculum
+  #   (half-widths from 10 % to 100 % over the first quarter): seed 7 to 1.5 cm, 100 % strict success. White
+  #   Gaussian noise on rotor speeds averages out through the motor lag, so it hardly explores the constant
+  #   biases that set the hover offset; the curriculum spares the first half-million steps of crashes;
+  # - attitude weight 1.0 (from 0.5) and 3M steps: seed 1 from 5 cm / 0.03 rad yaw to 7 mm / 0.001 rad.
+  n_timesteps: 3000000
+  learning_rate: linear_0.0003
+  use_sde: true
+  sde_sample_freq: 8
+  policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0, activation_fn: tanh}
+  curriculum: {start: 0.1, until: 0.25}
+  env_kwargs: {reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}}
 rwvtol/Hexacopter-Track-v1: &track
   n_timesteps: 5000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -1.5, activation_fn: tanh}

@@ -22,6 +22,8 @@ from rwvtol_gym.disturbances import DisturbanceProcess, Disturbances
 from rwvtol_gym.integrators import row_kernel, row_loop
 from rwvtol_gym.tasks import Reference, Setpoint, Trajectory
 
+#: Bound of each axis of the optional position-error integral (m·s): anti-wind-up, and the Box's half-width.
+INTEGRAL_LIMIT = 2.0
 # Termination reasons, in the order they are checked; ``info["termination_reason"]`` holds the name.
 TERMINATION_REASONS = ("non_finite_state", "out_of_bounds", "tilt_limit", "divergent_speed", "divergent_rates")
 
@@ -283,6 +285,10 @@ class RotorcraftSim:
         reward_weights: Reward weights.
         disturbances: Disturbance and mismatch options (:mod:`rwvtol_gym.disturbances`); ``None`` or all-off
             options run the nominal code path.
+        integral_observation: Append ``position_error_integral`` (3, m·s) to the observation: the integral
+            of the observed position error since reset, clipped to ±``INTEGRAL_LIMIT``. It is the learned
+            analogue of a controller's integral action: a memoryless policy cannot remove a steady offset it
+            cannot see accumulate. Off by default (the observation is then unchanged, bit for bit).
     """
 
     def __init__(
@@ -295,7 +301,10 @@ class RotorcraftSim:
         physics_hz: float,
         reward_weights: RewardWeights,
         disturbances: Disturbances | None = None,
+        integral_observation: bool = False,
     ) -> None:
+        if not isinstance(integral_observation, (bool, np.bool_)):
+            raise ValueError(f"integral_observation must be True or False, got {integral_observation!r}")
         if not (_is_real(control_hz) and math.isfinite(control_hz) and control_hz > 0):
             raise ValueError(f"control_hz must be a finite number > 0 (Hz), got {control_hz!r}")
         if not (_is_real(physics_hz) and math.isfinite(physics_hz) and physics_hz >= control_hz):
@@ -348,6 +357,13 @@ class RotorcraftSim:
             self.observation_layout[name] = slice(start, start + size)
             bounds.append(np.full(size, bound))
             start += size
+        # The compiled pass writes the blocks above; the optional integral block follows them (see step).
+        self._obs_high64 = np.concatenate(bounds).astype(np.float32).astype(np.float64)
+        self.integral_observation = bool(integral_observation)
+        if self.integral_observation:
+            self.observation_layout["position_error_integral"] = slice(start, start + 3)
+            bounds.append(np.full(3, INTEGRAL_LIMIT))
+            start += 3
         self.obs_high = np.concatenate(bounds).astype(np.float32)
         self.obs_size = start
 
@@ -358,8 +374,8 @@ class RotorcraftSim:
         self.setpoint_rotation = np.repeat(np.eye(3)[None], n, axis=0)
         self._diverged = np.zeros(n, dtype=bool)
         self._initial_state_scale = 1.0
+        self.position_error_integral = np.zeros((n, 3))  # ∫ e_p dt since reset (m·s), clipped; see step
         # Constants of the compiled observation/reward pass (see _step_rows).
-        self._obs_high64 = self.obs_high.astype(np.float64)
         lim, w = self.limits, self.weights
         self._constants = np.array(
             [w.position, w.attitude, w.velocity, w.rates, w.effort, w.smoothness, w.termination,
@@ -458,6 +474,7 @@ class RotorcraftSim:
             self.state[row] = v.make_state(p, vel, R, w, self.params)
         self.steps[rows] = 0
         self.prev_action[rows] = self.trim_action
+        self.position_error_integral[rows] = 0.0
         self._ref_cache = None  # new setpoint attitudes
         if self.dist is not None:
             # Drawn after the initial state, so the initial states are those of the nominal env.
@@ -554,7 +571,22 @@ class RotorcraftSim:
                 noisy = _observe_rows(kin, self._extras(), self._reference_rows(), self._obs_high64)
                 dist.push_observation(noisy, rows, reset=False)
                 obs = dist.obs_out.copy()
+        if self.integral_observation:
+            # Integrate the position error the policy observes (noisy and delayed where the sensors are), as a
+            # flight computer would, clipped against wind-up; rows whose step the caller discards keep theirs.
+            live_rows = slice(None) if frozen is None else ~np.asarray(frozen, dtype=bool)
+            observed = obs[live_rows, self.observation_layout["position_error"]]
+            self.position_error_integral[live_rows] = np.clip(
+                self.position_error_integral[live_rows] + observed * self.control_dt, -INTEGRAL_LIMIT, INTEGRAL_LIMIT
+            )
+            obs = self._with_integral(obs)
         return obs, out[0], reason >= 0, info
+
+    def _with_integral(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` with the integral block appended, when the option is on."""
+        if not self.integral_observation:
+            return obs
+        return np.concatenate([obs, self.position_error_integral.astype(np.float32)], axis=1)
 
     def _integrate_disturbed(self, inputs: np.ndarray, external: np.ndarray | None) -> None:
         """The RK4 sub-steps with an external wrench and, under randomisation, each row's own params."""
@@ -582,9 +614,11 @@ class RotorcraftSim:
         noisy, delayed observation recorded at the last reset or step of each row.
         """
         if ref is None and self.dist is not None and self.dist.corrupts_observations:
-            return self.dist.obs_out.copy()
-        return _observe_rows(
-            self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(ref), self._obs_high64
+            return self._with_integral(self.dist.obs_out.copy())
+        return self._with_integral(
+            _observe_rows(
+                self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(ref), self._obs_high64
+            )
         )
 
     def _extras(self) -> np.ndarray:

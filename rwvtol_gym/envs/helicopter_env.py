@@ -137,6 +137,7 @@ class HelicopterEnv(RotorcraftEnv):
     | reward_weights | RewardWeights/dict | defaults   | reward weights (see Rewards)                  |
     | render_mode    | str or None        | None       | "rgb_array" or "human"                        |
     | disturbances   | see Disturbances   | None (off) | disturbance / mismatch options                |
+    | integral_observation | bool          | False      | append ∫ position error dt (3, m·s) to the obs |
 
     ## Version History
     * v0: Initial version.

@@ -84,6 +84,7 @@ class RotorcraftEnv(gym.Env):
         reward_weights: RewardWeights | dict | None = None,
         render_mode: str | None = None,
         disturbances: Disturbances | dict | str | None = None,
+        integral_observation: bool = False,
     ) -> None:
         if not isinstance(task, str) or task not in self.task_factories:
             raise ValueError(f"task must be one of {sorted(self.task_factories)}, got {task!r}")
@@ -102,6 +103,7 @@ class RotorcraftEnv(gym.Env):
             physics_hz,
             resolve_weights(reward_weights),
             self.disturbances,
+            integral_observation,
         )
         self.render_mode = render_mode
         self.control_dt = self.sim.control_dt

@@ -38,7 +38,7 @@ class RotorcraftVectorEnv(VectorEnv):
             returns the reset observation with zero reward) or ``AutoresetMode.SAME_STEP`` (reset at once;
             the final observation is in ``info["final_obs"]``, as SB3 expects).
         **kwargs: The single env's arguments (``task``, ``params``, ``control_hz``, ``physics_hz``,
-            ``reward_weights``, ``disturbances``).
+            ``reward_weights``, ``disturbances``, ``integral_observation``).
     """
 
     def __init__(
@@ -54,6 +54,7 @@ class RotorcraftVectorEnv(VectorEnv):
         reward_weights: Any = None,
         render_mode: str | None = None,
         disturbances: Any = None,
+        integral_observation: bool = False,
     ) -> None:
         try:
             mode = AutoresetMode(autoreset_mode)
@@ -83,6 +84,7 @@ class RotorcraftVectorEnv(VectorEnv):
             physics_hz,
             resolve_weights(reward_weights),
             self.disturbances,
+            integral_observation,
         )
         self.num_envs = int(num_envs)
         self.metadata = {"autoreset_mode": mode, "render_modes": []}

@@ -1,0 +1,29 @@
+# The shipped agents: one grid of training runs, run by `python -m rwvtol_gym.experiments agents/grid.yml`
+# (Ray when installed, `pip install -e .[ray]`; else one run after another). Runs go to
+# agents/<algorithm>/<env id>/seed-<k>/; finished ones are skipped, interrupted ones resume. Add `--prune` to
+# drop the resume checkpoints and tensorboard logs of finished runs (they are not shipped), `--only GLOB` to
+# retrain a subset (e.g. --only 'sac/*'). Budgets and settings per env are in the hyperparameter files.
+out: .
+seeds: [0]          # one seed per agent unless a block says more
+eval_episodes: 20   # harness episodes after training (seeds 10000..10019)
+algorithms:
+  ppo: {algo: ppo, hyperparams: hyperparams/ppo.yml}
+  sac: {algo: sac, hyperparams: hyperparams/sac.yml}
+  # PPO on episodes with randomised physical parameters (the "mismatch" ranges; see its file)
+  ppo-dr: {algo: ppo, hyperparams: hyperparams/ppo-dr.yml}
+grid:
+  # The precise recipe on five training seeds (the benchmark reports IQM and 95 % intervals over them)
+  - algorithms: [ppo]
+    envs: [rwvtol/Hexacopter-Hover-v1]
+    seeds: [0, 1, 2, 3, 4]
+  - algorithms: [ppo]
+    envs:
+      - rwvtol/TiltQuad-Hover-v0
+      - rwvtol/Helicopter-Hover-v0
+      - rwvtol/Hexacopter-Track-v1
+      - rwvtol/TiltQuad-Track-v0
+      - rwvtol/Helicopter-Track-v0
+  - algorithms: [sac]
+    envs: [rwvtol/TiltQuad-Hover-v0]
+  - algorithms: [ppo-dr]
+    envs: [rwvtol/Hexacopter-Hover-v1]
