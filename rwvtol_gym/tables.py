@@ -16,7 +16,13 @@ def fmt(x: float | None, digits: int = 3) -> str:
 
 
 def fmt_interval(s: SeedSummary, percent: bool = False) -> str:
-    """``IQM [low, high]`` of a :class:`~rwvtol_gym.statistics.SeedSummary` (as percentages if asked)."""
+    """``IQM [low, high]`` of a :class:`~rwvtol_gym.statistics.SeedSummary` (as percentages if asked).
+
+    One training seed has no interval: its value alone, so a table never shows a zero-width bracket that
+    looks like certainty.
+    """
+    if len(s.values) == 1:
+        return f"{s.iqm:.0%}" if percent else fmt(s.iqm)
     if percent:
         return f"{s.iqm:.0%} [{s.low:.0%}, {s.high:.0%}]"
     return f"{fmt(s.iqm)} [{fmt(s.low)}, {fmt(s.high)}]"

@@ -73,7 +73,8 @@ ALGO_KWARGS = {
     # gSDE: exploration noise that is a function of the state, held for sde_sample_freq steps (see ppo.yml).
     | {"use_sde", "sde_sample_freq"},
     "sac": _COMMON
-    | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "ent_coef"},
+    | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "ent_coef"}
+    | {"use_sde", "sde_sample_freq"},
     "td3": _COMMON
     | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "policy_delay"},
 }

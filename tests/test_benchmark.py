@@ -62,10 +62,18 @@ def test_benchmark_command_on_one_env(tmp_path):
     assert benchmark.main(["--env", env_id, "--episodes", "2", "--out", str(out), "--agents", str(agents)]) == 0
     text = (out / "benchmark.md").read_text()
     assert "| Hexacopter-Hover-v1 | baseline |" in text and "| Hexacopter-Hover-v1 | PPO | 2 |" in text
+    assert "[" in text.split("| PPO | 2 |")[1].splitlines()[0]  # two seeds: intervals
+
     record = json.loads((out / "benchmark.json").read_text())
     assert [r["training_seed"] for r in record["results"]] == [None, 0, 1]
     assert record["results"][0]["seeds"] == [benchmark.BENCHMARK_SEED, benchmark.BENCHMARK_SEED + 1]
     assert (out / "benchmark_seeds.png").is_file()
+
+
+def test_one_seed_shows_no_interval():
+    text = benchmark.table([_record("PPO", 0, 1.0, 0.5, 0.02)], episodes=20, seed=benchmark.BENCHMARK_SEED)
+    line = next(line for line in text.splitlines() if "| PPO |" in line)
+    assert "[" not in line and "| 1 | 100% | 50% | 0.02 |" in line
 
 
 def test_shipped_agents_layout_is_per_seed():

@@ -71,7 +71,10 @@ class RotorcraftEnv(gym.Env):
     ``task_factories`` (task name → function(params) returning the :class:`Task`).
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+    # One frame per control step: render() draws the current state and Gymnasium's RecordVideo (and SB3's
+    # VecVideoRecorder) call it after every step, so render_fps is the control rate (100 Hz by default) and a
+    # video plays in real time. For another control_hz the instance gets its own copy (see __init__).
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
     vehicle_spec: VehicleSpec
     task_factories: dict[str, Any]
 
@@ -107,6 +110,13 @@ class RotorcraftEnv(gym.Env):
         )
         self.render_mode = render_mode
         self.control_dt = self.sim.control_dt
+        fps = 1.0 / self.control_dt
+        fps = round(fps) if abs(fps - round(fps)) < 1e-9 else fps
+        if fps != self.metadata["render_fps"]:
+            # render_fps depends on a constructor argument here, so this instance shadows the class attribute
+            # with a copy (the class's dict, shared by every env, is never mutated); Gymnasium's MuJoCo envs
+            # likewise tie render_fps to their dt.
+            self.metadata = {**type(self).metadata, "render_fps": fps}
         self.observation_layout = self.sim.observation_layout
         high = self.sim.obs_high
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
@@ -196,8 +206,10 @@ class RotorcraftEnv(gym.Env):
             return None
         if self._renderer is None:
             self._renderer = Renderer(self.vehicle_spec, self.params, self.render_mode)
-        ref = self.sim.reference(self.sim.t)
-        return self._renderer.draw(self.sim.state[0], ref.position[0], self.time)
+        ref = self.sim.reference(self.sim.t, slice(0, 1))
+        return self._renderer.draw(
+            self.sim.state[0], ref.position[0], self.time, ref_rotation=ref.rotation[0], action=self.sim.prev_action[0]
+        )
 
     def close(self) -> None:
         if self._renderer is not None:

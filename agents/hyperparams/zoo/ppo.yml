@@ -1,21 +1,94 @@
-# rl-baselines3-zoo format (its strings are evaluated by the zoo itself), mirroring ../ppo.yml.
-# python -m rl_zoo3.train --algo ppo --env rwvtol/Hexacopter-Hover-v1 --gym-packages rwvtol_gym \
+# Generated from ../ppo.yml by `python -m rwvtol_gym.zoo write-hyperparams`: edit that file, not this.
+# rl-baselines3-zoo format (its strings are evaluated by the zoo itself); eval/checkpoint frequencies are
+# the zoo's --eval-freq/--save-freq flags.
+# python -m rwvtol_gym.zoo train --algo ppo --env rwvtol/Hexacopter-Hover-v1 \
 #     --conf-file agents/hyperparams/zoo/ppo.yml
-rwvtol/Hexacopter-Hover-v1: &rwvtol-ppo
+rwvtol/Helicopter-Hover-v0:
   n_envs: 32
-  n_timesteps: !!float 1e6
-  policy: 'MlpPolicy'
-  normalize: "{'norm_obs': True, 'norm_reward': True, 'clip_obs': 10.0}"
+  n_timesteps: 3000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
   n_steps: 128
   batch_size: 1024
   n_epochs: 10
-  learning_rate: !!float 3e-4
+  learning_rate: 0.0003
   gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2
-  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.5)"
-rwvtol/Hexacopter-Track-v1: *rwvtol-ppo
-rwvtol/Helicopter-Hover-v0: *rwvtol-ppo
-rwvtol/Helicopter-Track-v0: *rwvtol-ppo
-rwvtol/TiltQuad-Hover-v0: *rwvtol-ppo
-rwvtol/TiltQuad-Track-v0: *rwvtol-ppo
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+rwvtol/Helicopter-Track-v0:
+  n_envs: 32
+  n_timesteps: 5000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-1.5, activation_fn=nn.Tanh)
+rwvtol/Hexacopter-Hover-v1:
+  n_envs: 32
+  n_timesteps: 3000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: lin_0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-3.0, activation_fn=nn.Tanh)
+  use_sde: true
+  sde_sample_freq: 8
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
+rwvtol/Hexacopter-Track-v1:
+  n_envs: 32
+  n_timesteps: 5000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-1.5, activation_fn=nn.Tanh)
+rwvtol/TiltQuad-Hover-v0:
+  n_envs: 32
+  n_timesteps: 4000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-2.0, activation_fn=nn.Tanh)
+  env_kwargs: {reward_weights: {attitude: 1.0}}
+rwvtol/TiltQuad-Track-v0:
+  n_envs: 32
+  n_timesteps: 5000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-1.5, activation_fn=nn.Tanh)

@@ -1,0 +1,90 @@
+# Generated from ../ppo-dr.yml by `python -m rwvtol_gym.zoo write-hyperparams`: edit that file, not this.
+# rl-baselines3-zoo format (its strings are evaluated by the zoo itself); eval/checkpoint frequencies are
+# the zoo's --eval-freq/--save-freq flags.
+# python -m rwvtol_gym.zoo train --algo ppo --env rwvtol/Hexacopter-Hover-v1 \
+#     --conf-file agents/hyperparams/zoo/ppo-dr.yml
+rwvtol/Helicopter-Hover-v0:
+  n_envs: 32
+  n_timesteps: 1000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+rwvtol/Helicopter-Track-v0:
+  n_envs: 32
+  n_timesteps: 1000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+rwvtol/Hexacopter-Hover-v1:
+  n_envs: 32
+  n_timesteps: 1000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}}
+rwvtol/Hexacopter-Track-v1:
+  n_envs: 32
+  n_timesteps: 1000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+rwvtol/TiltQuad-Hover-v0:
+  n_envs: 32
+  n_timesteps: 1000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+rwvtol/TiltQuad-Track-v0:
+  n_envs: 32
+  n_timesteps: 1000000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
