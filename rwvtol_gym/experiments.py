@@ -63,6 +63,7 @@ import math
 import os
 import secrets
 import shutil
+import signal
 import socket
 import sys
 import tarfile
@@ -1051,7 +1052,12 @@ def run_tune(grid: Grid, cpus: int, max_concurrent: int, verbose: bool) -> tuple
             verbose=1 if verbose else 0,
         ),
     )
-    results = tuner.fit()
+    sigint = signal.getsignal(signal.SIGINT)
+    try:
+        results = tuner.fit()
+    finally:
+        if threading.current_thread() is threading.main_thread():  # Tune leaves its own Ctrl-C handler behind
+            signal.signal(signal.SIGINT, sigint)
     trials = []
     for r in results:
         metrics = r.metrics or {}
