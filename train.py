@@ -3,7 +3,7 @@
 
 Example:
     python train.py --algo ppo --env rwvtol/Hexacopter-Hover-v1 --timesteps 500000 \
-        --out agents/ppo/rwvtol/Hexacopter-Hover-v1
+        --out runs/ppo/rwvtol/Hexacopter-Hover-v1/seed-0
 """
 
 from __future__ import annotations

@@ -12,16 +12,16 @@ algorithms:
   # PPO on episodes with randomised physical parameters (the "mismatch" ranges; see its file)
   ppo-dr: {algo: ppo, hyperparams: hyperparams/ppo-dr.yml}
 grid:
-  # The precise recipe on five training seeds (the benchmark reports IQM and 95 % intervals over them)
+  # Every PPO recipe on five training seeds (the benchmark reports IQM and 95 % intervals over them)
   - algorithms: [ppo]
-    envs: [rwvtol/Hexacopter-Hover-v1, rwvtol/Helicopter-Hover-v0]
     seeds: [0, 1, 2, 3, 4]
-  - algorithms: [ppo]
     envs:
-      - rwvtol/TiltQuad-Hover-v0
+      - rwvtol/Hexacopter-Hover-v1
+      - rwvtol/Helicopter-Hover-v0
       - rwvtol/Hexacopter-Track-v1
       - rwvtol/TiltQuad-Track-v0
       - rwvtol/Helicopter-Track-v0
+      - rwvtol/TiltQuad-Hover-v0
   - algorithms: [sac]
     envs: [rwvtol/TiltQuad-Hover-v0]
   - algorithms: [ppo-dr]

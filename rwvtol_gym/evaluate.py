@@ -3,8 +3,8 @@
 Usage::
 
     python -m rwvtol_gym.evaluate --env rwvtol/Hexacopter-Hover-v1 --policy baseline --episodes 20
-    python -m rwvtol_gym.evaluate --env rwvtol/Hexacopter-Hover-v1 --policy agents/ppo/rwvtol/Hexacopter-Hover-v1 \\
-        --json results/ppo_hex.json --video results/videos
+    python -m rwvtol_gym.evaluate --env rwvtol/Hexacopter-Hover-v1 \\
+        --policy agents/ppo/rwvtol/Hexacopter-Hover-v1/seed-0 --json results/ppo_hex.json --video results/videos
 
 ``--policy`` is ``baseline`` (the report's controller for the env's vehicle) or a run directory written by
 ``train.py``. ``--video DIR`` also records the first episode as an MP4 through Gymnasium's ``RecordVideo``

@@ -2,7 +2,7 @@
 # physical parameters are randomised (±20 % on mass, principal inertias, thrust and drag coefficients and arm
 # length, the "mismatch" condition of rwvtol_gym.disturbances). The policy is not told the parameters.
 # Run: python train.py --algo ppo --env rwvtol/Hexacopter-Hover-v1 --hyperparams agents/hyperparams/ppo-dr.yml \
-#        --out agents/ppo-dr/rwvtol/Hexacopter-Hover-v1 --no-progress-bar
+#        --out agents/ppo-dr/rwvtol/Hexacopter-Hover-v1/seed-0 --no-progress-bar
 default:
   n_envs: 32
   n_timesteps: 1000000
