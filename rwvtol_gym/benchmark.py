@@ -144,10 +144,14 @@ def table(results: list[dict[str, Any]], episodes: int, seed: int) -> str:
         summ = {key: SeedSummary(**{**v, "values": tuple(v["values"]), "seeds": tuple(v["seeds"])})
                 for key, v in row["summary"].items()}  # fmt: skip
         cells = [fmt_interval(summ[key], percent) for key, _, _, percent in SEED_METRICS]
-        # The worst seed: lowest strict success, then highest final error.
+        # The worst seed: lowest success, then lowest strict success, then highest final error.
         worst = min(
             range(len(row["training_seeds"])),
-            key=lambda i: (summ["strict_success_rate"].values[i], -summ["final_position_error"].values[i]),
+            key=lambda i: (
+                summ["success_rate"].values[i],
+                summ["strict_success_rate"].values[i],
+                -summ["final_position_error"].values[i],
+            ),
         )
         worst_cell = (
             f"{row['training_seeds'][worst]}: {summ['success_rate'].values[worst]:.0%} / "
