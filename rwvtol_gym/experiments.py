@@ -1157,6 +1157,20 @@ def _ray_available() -> bool:
     return True
 
 
+def _workers(args: argparse.Namespace) -> int:
+    """Concurrent runs: ``--workers``, else as many as the machine's cores hold at ``--cpus-per-run`` each."""
+    return args.workers or max(1, (os.cpu_count() or 1) // args.cpus_per_run)
+
+
+def _start_ray(args: argparse.Namespace, workers: int) -> str | None:
+    """Start (or join) Ray for ``workers`` runs; the engine's description, or ``None`` after printing the error."""
+    try:
+        return init_ray(args.address, workers * args.cpus_per_run, args.connect_timeout)
+    except ConnectionError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run a grid (or ``--tune``); returns 0 when every run finished, 1 when one failed, 2 for bad input."""
     args = parse_args(argv)
@@ -1229,15 +1243,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         use_ray = not args.sequential and _ray_available()
         if not args.sequential and not use_ray:
             print("Ray is not installed (pip install -e .[ray]): running the grid sequentially in this process")
-        workers = args.workers or max(1, (os.cpu_count() or 1) // args.cpus_per_run)
+        workers = _workers(args)
         engine = "sequential (this process)"
         if use_ray:
             if args.address and args.workers:
                 print("--workers is ignored with --address: the cluster's CPUs decide the concurrency")
-            try:
-                engine = init_ray(args.address, workers * args.cpus_per_run, args.connect_timeout)
-            except ConnectionError as exc:
-                print(f"error: {exc}", file=sys.stderr)
+            engine = _start_ray(args, workers)
+            if engine is None:
                 return 2
         print(f"engine: {engine}")
         token_path.write_text(token)
@@ -1286,11 +1298,9 @@ def _main_tune(args: argparse.Namespace, grid: Grid) -> int:
     if args.sequential or not _ray_available():
         print("error: --tune needs Ray Tune: pip install -e .[ray]", file=sys.stderr)
         return 2
-    workers = args.workers or max(1, (os.cpu_count() or 1) // args.cpus_per_run)
-    try:
-        engine = init_ray(args.address, workers * args.cpus_per_run, args.connect_timeout)
-    except ConnectionError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    workers = _workers(args)
+    engine = _start_ray(args, workers)
+    if engine is None:
         return 2
     print(f"engine: {engine}")
     import ray
