@@ -8,6 +8,11 @@ Hexacopter     feedback linearisation of z and attitude (§4.1) + an outer    ``
                position loop (an addition to the report, for x and y)
 TiltQuad       dynamic feedback linearisation (§4.3)                         ``TiltQuadDFL``
 =============  ============================================================  ===============================
+
+Each ``baselines/<vehicle>.py`` holds that vehicle's controller only: gains, control law, policy class.
+The reproduction of the report (closed-loop and open-loop runs from its initial conditions, figures, the
+``python -m baselines.report`` command line) is the :mod:`baselines.report` package, which imports the
+controllers; ``baselines.base`` holds the shared :class:`~baselines.base.BaselinePolicy` interface.
 """
 
 from __future__ import annotations

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from baselines import helicopter as hb
+from baselines.report import helicopter as rh
 from rwvtol_gym.spatial import euler_zyx_to_rot, rot_to_euler_zyx
 from rwvtol_gym.tasks import Reference
 from rwvtol_gym.vehicles import helicopter as heli
@@ -84,7 +85,7 @@ def test_linear_closed_loop_from_report_ic():
     z(t) = z0 (λ1 e^{λ2 t} − λ2 e^{λ1 t}) / (λ1 − λ2); the run must equal it to rounding, and the 3-figure
     values of docs/physics.md §1 to half a unit in the last figure.
     """
-    t, lin = hb.simulate_linear(REPORT, hb.report_gains(), 60.0)  # 1 ms exact discretisation
+    t, lin = rh.simulate_linear(REPORT, hb.report_gains(), 60.0)  # 1 ms exact discretisation
     k10 = round(10.0 / 1e-3)
     for ch, i in (("longitudinal", 0), ("lateral", 0), ("longitudinal", 2), ("lateral", 2)):
         assert np.max(np.abs(lin[ch][k10:, i])) < 3e-4
@@ -154,7 +155,7 @@ def test_control_law_is_yaw_invariant():
 @pytest.fixture(scope="module")
 def reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("heli_report")
-    return out, hb.reproduce_report(out)
+    return out, rh.reproduce_report(out)
 
 
 def test_reproduce_report_numbers_and_figures(reproduction):
@@ -180,7 +181,7 @@ def test_nonlinear_xcell60_converges_from_report_ic(reproduction):
 
 
 def test_open_loop_diverges_from_a_pulse_and_keeps_so3(tmp_path):
-    r = hb.open_loop(tmp_path)
+    r = rh.open_loop(tmp_path)
     assert (tmp_path / "open_loop_trajectory.png").exists()
     assert r["orthonormality_error"] < 1e-14
     assert 0.1 < abs(r["final_theta"]) < 0.3  # unstable pitch-speed oscillation, still small at 2 s

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from baselines import hexacopter as bh
+from baselines.report import hexacopter as rh
 from rwvtol_gym import spatial
 from rwvtol_gym.simulate import simulate
 from rwvtol_gym.tasks import Reference
@@ -29,9 +30,9 @@ def _e_z_analytic(t: np.ndarray, e0: float) -> np.ndarray:
 @pytest.fixture(scope="module")
 def report_run() -> Any:
     """The report's closed loop, 20 s at 1 ms, as a batch: row 0 from z0 = 1 (report IC), row 1 from z0 = 1.5."""
-    x0 = np.stack([bh.report_initial_state(REPORT, 1.0), bh.report_initial_state(REPORT, 1.5)])
-    tr = bh.closed_loop(REPORT, bh.report_gains(), x0, 20.0, control_dt=H)
-    e_z = bh.REPORT_TRAJECTORY(tr.t).position[:, None, 2] - hx.position(tr.states)[..., 2]
+    x0 = np.stack([rh.report_initial_state(REPORT, 1.0), rh.report_initial_state(REPORT, 1.5)])
+    tr = rh.closed_loop(REPORT, bh.report_gains(), x0, 20.0, control_dt=H)
+    e_z = rh.REPORT_TRAJECTORY(tr.t).position[:, None, 2] - hx.position(tr.states)[..., 2]
     return tr, spatial.rot_to_euler_zyx(hx.rotation(tr.states)), e_z
 
 
@@ -127,7 +128,7 @@ def test_report_z_error_is_at_discretisation_level(report_run: Any) -> None:
     _, _, e_z = report_run
     assert 0.80 * H < np.max(np.abs(e_z[:, 0])) < 0.92 * H  # measured 0.861·h
     h4 = 4e-3
-    tr4 = bh.closed_loop(REPORT, bh.report_gains(), bh.report_initial_state(REPORT), 8.0, control_dt=h4)
+    tr4 = rh.closed_loop(REPORT, bh.report_gains(), rh.report_initial_state(REPORT), 8.0, control_dt=h4)
     e4 = np.cos(tr4.t) - hx.position(tr4.states)[:, 2]
     assert 0.80 * h4 < np.max(np.abs(e4)) < 0.92 * h4  # measured 0.861·h
 
@@ -149,8 +150,8 @@ def test_report_z_error_poles_20_to_40s(report_run: Any) -> None:
     """Continuing the z0 = 1.5 run to 40 s: e_z(30, 40 s) ≈ 0.0195, 0.0063 (simulated 0.0193, 0.0063)."""
     tr, _, _ = report_run
     x20 = tr.states[-1, 1]
-    tr2 = bh.closed_loop(REPORT, bh.report_gains(), x20, 20.0, control_dt=H,
-                         trajectory=lambda t: bh.REPORT_TRAJECTORY(np.asarray(t) + 20.0))  # fmt: skip
+    tr2 = rh.closed_loop(REPORT, bh.report_gains(), x20, 20.0, control_dt=H,
+                         trajectory=lambda t: rh.REPORT_TRAJECTORY(np.asarray(t) + 20.0))  # fmt: skip
     e_z = np.cos(tr2.t + 20.0) - hx.position(tr2.states)[:, 2]
     np.testing.assert_allclose(np.abs(_e_z_analytic(np.array([30.0, 40.0]), -0.5)), [0.0195, 0.0063], atol=1e-4)
     for t, physics_sim in ((30.0, 0.0193), (40.0, 0.0063)):
@@ -165,7 +166,7 @@ def test_firefly_with_scaled_gains() -> None:
     Measured 1.406e−3 (φ) at exactly 10 s, the lightly damped (ζ = 0.53) decay e^(−0.568 t) being at a crest
     there; the 1.45e−3 bound rejects the unscaled gains (ψ ≈ 0.02 at 60 s).
     """
-    tr = bh.closed_loop(FIREFLY_NO_LAG, bh.design_gains(FIREFLY_NO_LAG), bh.report_initial_state(FIREFLY_NO_LAG), 10.0)
+    tr = rh.closed_loop(FIREFLY_NO_LAG, bh.design_gains(FIREFLY_NO_LAG), rh.report_initial_state(FIREFLY_NO_LAG), 10.0)
     eta = spatial.rot_to_euler_zyx(hx.rotation(tr.states))
     assert np.max(np.abs(eta[-1])) < 1.45e-3
     assert np.max(np.abs(eta[-1])) > 5e-4  # and it is the designed, not a faster, loop
@@ -175,7 +176,7 @@ def test_firefly_with_scaled_gains() -> None:
 def test_position_loop_holds_hover_from_an_offset() -> None:
     """Addition to the report: from a 1 m offset in x, y, z the Firefly (with its 25 ms motor lag) is back
     within 5 cm on every axis by 10 s at the env's 100 Hz control (measured 1.3e−7 m; peak tilt 0.34 rad)."""
-    r = bh.hover_from_offset(FIREFLY, offset=(1.0, -1.0, 1.0), t_final=10.5)
+    r = rh.hover_from_offset(FIREFLY, offset=(1.0, -1.0, 1.0), t_final=10.5)
     assert max(r["max_abs_error_after_10s"]) < 0.05
     assert r["position_error_5s"] < 0.05
     assert r["max_tilt"] < bh.hover_gains(FIREFLY).max_tilt + 0.05
@@ -196,7 +197,7 @@ def _random_inputs(rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
 def test_control_law_batch_equals_single(position_loop: bool) -> None:
     rng = np.random.default_rng(0)
     p, v, R, w = _random_inputs(rng, 6)
-    ref = bh.REPORT_TRAJECTORY(rng.uniform(0.0, 10.0, 6))
+    ref = rh.REPORT_TRAJECTORY(rng.uniform(0.0, 10.0, 6))
     ref = dataclasses.replace(ref, rotation=spatial.euler_zyx_to_rot(rng.uniform(-0.3, 0.3, (6, 3))),
                               body_rates=rng.normal(size=(6, 3)))  # fmt: skip
     g = bh.hover_gains(FIREFLY)
@@ -216,7 +217,7 @@ def test_control_law_reproduces_the_wrench() -> None:
     eta = np.array([0.2, -0.1, 0.3])
     R = spatial.euler_zyx_to_rot(eta)
     nu = np.array([0.1, -0.2, 0.05])
-    ref = bh.REPORT_TRAJECTORY(np.asarray(0.7))
+    ref = rh.REPORT_TRAJECTORY(np.asarray(0.7))
     pos, vel = np.array([0.0, 0.0, 0.9]), np.array([0.0, 0.0, 0.1])
     w = bh.control_law(pos, vel, R, nu, ref, p, g)
     wrench = hx.allocation_matrix(p) @ w**2
@@ -304,12 +305,12 @@ def test_priority_allocation_protects_thrust_from_an_unreachable_yaw_demand() ->
     p = FIREFLY
     outer = np.roots([1.0, 2 * 0.9 * 2.0, 4.0])
     g8 = bh.design_gains(p, attitude_poles=np.roots([1.0, 2 * 0.8 * 8.0, 64.0]), z_poles=outer, position_poles=outer)
-    x0 = bh.report_initial_state(p)
+    x0 = rh.report_initial_state(p)
     drift = {}
     for saturation in ("priority", "clip"):
 
         def controller(t: float, x: np.ndarray, saturation: str = saturation) -> np.ndarray:
-            ref = bh.REPORT_TRAJECTORY(np.asarray(t))
+            ref = rh.REPORT_TRAJECTORY(np.asarray(t))
             return bh.control_law(hx.position(x), hx.velocity(x), hx.rotation(x), hx.body_rates(x), ref, p, g8,
                                   True, saturation)  # fmt: skip
 
@@ -390,7 +391,7 @@ def test_policy_predict_matches_control_law() -> None:
 # ----------------------------------------------------------------------------------------------------------------
 def test_open_loop_matches_the_torque_formula(tmp_path: Any) -> None:
     """Report §3.3.2: hover speeds with a roll differential; ṗ(0) = (√3/2)kl ω_h²·8δ / I_xx; φ grows, y < 0."""
-    r = bh.open_loop(tmp_path, t_final=1.0)
+    r = rh.open_loop(tmp_path, t_final=1.0)
     assert r["initial_roll_acceleration_model"] == pytest.approx(r["initial_roll_acceleration_formula"], rel=1e-10)
     assert r["euler_end"][0] > 0.0 and r["position_end"][1] < 0.0
     # Constant torque on a symmetric body from rest: φ(1 s) ≈ ṗ(0)·t²/2 while the tilt is small.
@@ -402,7 +403,7 @@ def test_open_loop_matches_the_torque_formula(tmp_path: Any) -> None:
 @pytest.mark.slow
 def test_reproduce_report_writes_figures_and_numbers(tmp_path: Any) -> None:
     """The full reproduction (about a minute): figures 4.1–4.5, Firefly runs and the hover figure."""
-    r = bh.reproduce_report(tmp_path)
+    r = rh.reproduce_report(tmp_path)
     assert set(r["figures"]) >= {"fig4_1_z", "fig4_2_error", "fig4_3_euler", "fig4_4_trajectory", "fig4_5_orientation",
                                  "hover_position_loop"}  # fmt: skip
     for path in r["figures"].values():

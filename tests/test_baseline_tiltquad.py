@@ -5,6 +5,7 @@ import pytest
 from scipy.linalg import expm
 
 from baselines import tiltquad as bt
+from baselines.report import tiltquad as rt
 from rwvtol_gym import spatial
 from rwvtol_gym.integrators import rk4_step
 from rwvtol_gym.tasks import Reference
@@ -23,14 +24,14 @@ def rng():
 def realistic_continuous():
     # The report task, stable gains, continuous closed loop (RK4 10 ms on (x, w)); ~5 s.
     p = REALISTIC
-    return bt.simulate_continuous(p, bt.report_initial_state(p), bt.report_reference, bt.Gains(), 30.0, 0.01)
+    return rt.simulate_continuous(p, rt.report_initial_state(p), rt.report_reference, bt.Gains(), 30.0, 0.01)
 
 
 @pytest.fixture(scope="module")
 def realistic_zoh():
     # As the env runs it: law every 10 ms, inputs held, w by forward Euler; one RK4 plant step per period.
     p = REALISTIC
-    return bt.simulate_zoh(p, bt.report_initial_state(p), bt.report_reference, bt.Gains(), 30.0, 0.01, 1)
+    return rt.simulate_zoh(p, rt.report_initial_state(p), rt.report_reference, bt.Gains(), 30.0, 0.01, 1)
 
 
 def random_state(rng, p):
@@ -78,7 +79,7 @@ def test_position_error_follows_the_linear_error_dynamics_exactly():
     # With exact linearisation e = p_d − p obeys e⃛ + K1 ë + K2 ė + K3 e = 0. Report task: e(0) = ė(0) = 0,
     # ë(0) = p̈_d(0) − p̈(0) = (−1, 0, 0) − 0, so e_x = [1 0 0]·expm(M t)·(0, 0, −1) and e_y = e_z = 0.
     p = REPORT
-    run = bt.simulate_continuous(p, bt.report_initial_state(p), bt.report_reference, bt.Gains(), 6.0, 0.01)
+    run = rt.simulate_continuous(p, rt.report_initial_state(p), rt.report_reference, bt.Gains(), 6.0, 0.01)
     k1, k2, k3 = bt.Gains().position
     M = np.array([[0, 1, 0], [0, 0, 1], [-k3, -k2, -k1]])
     step = expm(M * 0.01)
@@ -88,7 +89,7 @@ def test_position_error_follows_the_linear_error_dynamics_exactly():
         e_x.append(z[0])
         z = step @ z
     e_x = np.array(e_x)
-    e = bt.report_reference(run.t).position - tq.position(run.states)
+    e = rt.report_reference(run.t).position - tq.position(run.states)
     assert np.abs(e_x).max() > 0.03  # a real transient (peak 0.036 m), not a trivially zero error
     # RK4 at 10 ms on the closed loop: measured deviations 1e−8 (the report preset's fast zero dynamics).
     np.testing.assert_allclose(e[:, 0], e_x, atol=5e-8)
@@ -132,7 +133,7 @@ def test_printed_report_gains_are_unstable():
     np.testing.assert_allclose(np.sort(stable.poles()["position"].real), [-3.3908, -3.3908, -0.7185], atol=1e-4)
     # In closed loop the attitude error grows: docs/physics.md §0.6: 0.1 → 0.27 rad in 30 s; measured 0.0998 → 0.2694.
     p = REALISTIC
-    run = bt.simulate_continuous(p, bt.report_initial_state(p), bt.report_reference, printed, 30.0, 0.02)
+    run = rt.simulate_continuous(p, rt.report_initial_state(p), rt.report_reference, printed, 30.0, 0.02)
     assert run.attitude_error[-1] == pytest.approx(0.27, abs=0.01)
     assert run.attitude_error[-1] > 2.5 * run.attitude_error[0]
 
@@ -206,9 +207,9 @@ def test_control_law_batch_equals_single(rng):
     xs = np.stack([random_state(rng, p) for _ in range(4)])
     ws = tq.SPIN_DIRECTIONS * p.hover_w * (1.0 + 0.1 * rng.normal(size=(4, 4)))
     t = np.array([0.0, 0.5, 1.0, 7.0])
-    out = bt.control_law(xs, ws, bt.report_reference(t), p, dt=0.01)
+    out = bt.control_law(xs, ws, rt.report_reference(t), p, dt=0.01)
     for k in range(4):
-        single = bt.control_law(xs[k], ws[k], bt.report_reference(t[k]), p, dt=0.01)
+        single = bt.control_law(xs[k], ws[k], rt.report_reference(t[k]), p, dt=0.01)
         np.testing.assert_allclose(out.w_dot[k], single.w_dot, rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(out.tilt_rates[k], single.tilt_rates, rtol=1e-12, atol=1e-12)
         assert out.saturated[k] == single.saturated
@@ -219,13 +220,13 @@ def test_zoh_10ms_errors_against_physics(realistic_zoh):
     # come from the UNSCALED A⁺ with a midpoint (ramp-mean) hold: measured 3.76e−4 / 2.76e−3. The default column-scaled
     # law does better: 2.4e−4 / 1.8e−4.
     p = REALISTIC
-    e_p, e_R = bt._window_max(realistic_zoh, 20.0, 30.0)
+    e_p, e_R = rt._window_max(realistic_zoh, 20.0, 30.0)
     assert e_p <= 3.8e-4 and e_R <= 2.9e-3
     assert e_p > 3.8e-4 / 4  # the hold really costs accuracy: O(dt), not the continuous loop's 1e−8
-    unscaled = bt.simulate_zoh(
-        p, bt.report_initial_state(p), bt.report_reference, bt.Gains(), 30.0, 0.01, 1, column_scaling=False
+    unscaled = rt.simulate_zoh(
+        p, rt.report_initial_state(p), rt.report_reference, bt.Gains(), 30.0, 0.01, 1, column_scaling=False
     )
-    e_p_u, e_R_u = bt._window_max(unscaled, 20.0, 30.0)
+    e_p_u, e_R_u = rt._window_max(unscaled, 20.0, 30.0)
     assert 3.8e-4 / 2 <= e_p_u <= 3.8e-4 * 2
     assert 2.9e-3 / 2 <= e_R_u <= 2.9e-3 * 2
     # And the unscaled law tilts about twice as far (quoted 0.55 vs 0.24 rad, docs/physics.md §9; measured 0.565).
@@ -251,7 +252,7 @@ class _FakeTiltQuadEnv:
             "rotation": tq.rotation(x),
             "body_rates": tq.body_rates(x),
             "tilt_angles": tq.tilt_angles(x),
-            "reference": bt.report_reference(t),
+            "reference": rt.report_reference(t),
         }
 
     def command_to_action(self, command):
@@ -265,7 +266,7 @@ def test_policy_matches_the_zoh_simulation(realistic_zoh):
     policy = bt.TiltQuadDFL.from_env(env)
     policy.reset_state(1)
     np.testing.assert_array_equal(policy._ctrl_state, tq.hover_inputs(p)[None, :4])
-    x = bt.report_initial_state(p)
+    x = rt.report_initial_state(p)
     for k in range(100):
         obs = env.decode_observation(np.r_[x, k * 0.01][None])
         u = tq.command_to_inputs(policy.control(obs), p)
@@ -279,7 +280,7 @@ def test_policy_predict_resets_per_episode():
     p = REALISTIC
     env = _FakeTiltQuadEnv(p, 0.01)
     policy = bt.TiltQuadDFL(env)
-    x = bt.report_initial_state(p)
+    x = rt.report_initial_state(p)
     obs = np.stack([np.r_[x, 0.0], np.r_[x, 0.0]])
     action, state = policy.predict(obs)
     assert state is None and action.shape == (2, 8) and action.dtype == np.float32
@@ -308,7 +309,7 @@ def test_hold_choice():
 def test_report_reference_derivatives():
     t = np.linspace(0, 6, 7)
     h = 1e-5
-    r, rp, rm = bt.report_reference(t), bt.report_reference(t + h), bt.report_reference(t - h)
+    r, rp, rm = rt.report_reference(t), rt.report_reference(t + h), rt.report_reference(t - h)
     np.testing.assert_allclose(r.position, np.stack([np.cos(t), 0 * t, np.sin(t)], -1))
     for f, df in (("position", "velocity"), ("velocity", "acceleration"), ("acceleration", "jerk")):
         fd = (getattr(rp, f) - getattr(rm, f)) / (2 * h)
@@ -319,14 +320,14 @@ def test_report_reference_derivatives():
 
 
 def test_open_loop_figures(tmp_path):
-    ol = bt.open_loop(tmp_path, t_final=2.0)
+    ol = rt.open_loop(tmp_path, t_final=2.0)
     assert all((tmp_path / f).exists() for f in ol["figures"])
     np.testing.assert_allclose(ol["final_tilt"], [-0.2, 0.0, 0.2, 0.0], atol=1e-9)
     assert ol["final_position"][1] > 0.0  # pushed along +y by the opposite tilts
 
 
 def test_report_reproduction_figures(tmp_path):
-    out = bt.reproduce_report(tmp_path, dt=0.05, t_final=3.0, presets=("report",), extra_runs=False)
+    out = rt.reproduce_report(tmp_path, dt=0.05, t_final=3.0, presets=("report",), extra_runs=False)
     assert set(out) == {"report"}
     assert len(out["report"]["figures"]) == 9
     assert len(list(tmp_path.glob("tiltquad_report_fig4_1*.png"))) == 9

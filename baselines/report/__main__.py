@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines import helicopter, hexacopter, tiltquad
+from baselines.report import helicopter, hexacopter, tiltquad
 
 VEHICLES = {"helicopter": helicopter, "hexacopter": hexacopter, "tiltquad": tiltquad}
 
