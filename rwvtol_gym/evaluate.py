@@ -7,8 +7,10 @@ Usage::
         --policy agents/ppo/rwvtol/Hexacopter-Hover-v1/seed-0 --json results/ppo_hex.json --video results/videos
 
 ``--policy`` is ``baseline`` (the report's controller for the env's vehicle) or a run directory written by
-``train.py``. ``--video DIR`` also records the first episode as an MP4 through Gymnasium's ``RecordVideo``
-over ``rgb_array`` frames (needs ``moviepy``, installed with the ``dev``/``zoo`` extras).
+``train.py``; an agent is scored and filmed on the env of its run, made with the ``env_kwargs`` of its
+``config.yml`` (reward weights, disturbances, ``integral_observation``, ...), which the JSON record names.
+``--video DIR`` also records the first episode as an MP4 through Gymnasium's ``RecordVideo`` over ``rgb_array``
+frames (needs ``moviepy``, installed with the ``dev``/``zoo`` extras).
 """
 
 from __future__ import annotations
@@ -56,7 +58,24 @@ def load_policy(spec: str, env_id: str) -> Any:
     return load_agent(spec)
 
 
-def record_video(policy: Any, env_id: str, seed: int, folder: Path, max_steps: int | None = None) -> Path:
+def policy_env_kwargs(policy: Any) -> dict[str, Any]:
+    """The env keyword arguments ``policy`` was made for: a trained agent's run ``env_kwargs``, else none.
+
+    :func:`rwvtol_gym.training.load_agent` sets ``AgentPolicy.env_kwargs`` from the run's ``config.yml``;
+    an agent flown on the default env instead may see other dynamics or observations of another width
+    (``integral_observation``), and a baseline has no such attribute.
+    """
+    return dict(getattr(policy, "env_kwargs", None) or {})
+
+
+def record_video(
+    policy: Any,
+    env_id: str,
+    seed: int,
+    folder: Path,
+    max_steps: int | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+) -> Path:
     """Record one episode of ``policy`` on ``env_id`` (reset with ``seed``) as an MP4 in ``folder``.
 
     Args:
@@ -65,10 +84,14 @@ def record_video(policy: Any, env_id: str, seed: int, folder: Path, max_steps: i
         seed: Reset seed.
         folder: Output folder.
         max_steps: Cut the episode after this many steps (default: the registered length).
+        env_kwargs: Keyword arguments for the env; ``None``: :func:`policy_env_kwargs` (a trained agent's
+            run ``env_kwargs``, so the video shows the env it was trained and evaluated on).
     """
     from gymnasium.wrappers import RecordVideo
 
-    kwargs = {} if max_steps is None else {"max_episode_steps": max_steps}
+    kwargs = policy_env_kwargs(policy) if env_kwargs is None else dict(env_kwargs)
+    if max_steps is not None:
+        kwargs["max_episode_steps"] = max_steps
     env = RecordVideo(
         gym.make(env_id, render_mode="rgb_array", **kwargs),
         str(folder),
@@ -102,11 +125,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.episodes < 1:
         p.error("--episodes must be >= 1")
     policy = load_policy(args.policy, args.env)
+    env_kwargs = policy_env_kwargs(policy)
     seeds = list(range(args.seed, args.seed + args.episodes))
-    metrics = evaluate(policy, args.env, seeds)
+    metrics = evaluate(policy, args.env, seeds, env_kwargs=env_kwargs)
     summary = aggregate(metrics)
-    record = {"env_id": args.env, "policy": args.policy, "seeds": seeds, "deterministic": True}
-    record |= {"aggregate": summary, "episodes": metrics_to_dicts(metrics)}
+    record = {"env_id": args.env, "env_kwargs": env_kwargs, "policy": args.policy, "seeds": seeds}
+    record |= {"deterministic": True, "aggregate": summary, "episodes": metrics_to_dicts(metrics)}
     print(json_text({k: record[k] for k in ("env_id", "policy", "aggregate")}, indent=2))
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
@@ -114,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.video is not None:
         # reset the controller's state: the same object just ran the batched evaluation
         policy = load_policy(args.policy, args.env)
-        print(f"video: {record_video(policy, args.env, seeds[0], args.video, args.video_steps)}")
+        print(f"video: {record_video(policy, args.env, seeds[0], args.video, args.video_steps, env_kwargs)}")
     return 0
 
 

@@ -5,16 +5,32 @@ Hamilton, scalar first ``q = (q0, q1, q2, q3)``, body to world; Euler angles are
 ``R = Rz(psi) @ Ry(theta) @ Rx(phi)``, stored as ``(phi, theta, psi)``.
 
 Every function is batch-first: vectors are ``(..., 3)``, quaternions ``(..., 4)``, matrices ``(..., 3, 3)``,
-and leading dimensions broadcast.
+and leading dimensions broadcast. Where the vehicle models and the env need the same formula (``R(q)``, quaternion
+normalisation, the SVD projection, the attitude error and the geodesic angle), it is written once, as a compiled
+kernel in :mod:`rwvtol_gym.vehicles._compiled`, and the functions here are its batched wrappers.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from rwvtol_gym.vehicles._compiled import quaternion_rows_to_rotation
+from rwvtol_gym.vehicles import _compiled
 
 ArrayLike = np.ndarray
+
+
+def _float_rows(x: ArrayLike, tail: tuple[int, ...], name: str) -> np.ndarray:
+    """``x`` as a fresh C-contiguous float64 array whose trailing shape must be ``tail`` (the kernels' rows)."""
+    arr = np.array(x, dtype=np.float64, order="C")  # a copy: the in-place kernels must not touch the input
+    if arr.ndim < len(tail) or arr.shape[-len(tail) :] != tail:
+        raise ValueError(f"{name} must have shape (..., {', '.join(map(str, tail))}), got {arr.shape}")
+    return arr
+
+
+def _matrix_pairs(A: ArrayLike, B: ArrayLike, names: tuple[str, str]) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    """``A``, ``B`` ``(..., 3, 3)`` broadcast against each other, flattened for the kernels, and their batch shape."""
+    a, b = np.broadcast_arrays(_float_rows(A, (3, 3), names[0]), _float_rows(B, (3, 3), names[1]))
+    return np.ascontiguousarray(a).reshape(-1), np.ascontiguousarray(b).reshape(-1), a.shape[:-2]
 
 
 def hat(v: ArrayLike) -> np.ndarray:
@@ -88,10 +104,9 @@ def quat_to_rot(q: ArrayLike) -> np.ndarray:
     q = np.asarray(q, dtype=np.float64)
     if q.shape[-1:] != (4,):
         raise ValueError(f"quaternions must have 4 entries in their last axis, got shape {q.shape}")
-    # The expressions live once, in the compiled kernel the vehicle models use.
     rows = np.ascontiguousarray(q.reshape(-1, 4))
     R = np.empty((rows.shape[0], 9))
-    quaternion_rows_to_rotation(rows, R)
+    _compiled.quaternion_rows_to_rotation(rows, R)
     return R.reshape(q.shape[:-1] + (3, 3))
 
 
@@ -170,8 +185,9 @@ def quat_rate_matrix(q: ArrayLike) -> np.ndarray:
 
 def normalize_quat(q: ArrayLike) -> np.ndarray:
     """Quaternions scaled to unit norm (the report's renormalisation), shape ``(..., 4)``."""
-    q = np.asarray(q, dtype=float)
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    q = _float_rows(q, (4,), "quaternions")
+    _compiled.normalize_quaternion_rows(q.reshape(-1))
+    return q
 
 
 def euler_zyx_to_rot(euler: ArrayLike) -> np.ndarray:
@@ -230,12 +246,9 @@ def project_to_so3(M: ArrayLike) -> np.ndarray:
     Returns:
         Rotation matrices, shape ``(..., 3, 3)``.
     """
-    U, _, Vt = np.linalg.svd(np.asarray(M, dtype=float))
-    d = np.sign(np.linalg.det(U @ Vt))
-    d = np.where(d == 0.0, 1.0, d)
-    U = U.copy()
-    U[..., :, 2] *= d[..., None]
-    return U @ Vt
+    R = _float_rows(M, (3, 3), "M")
+    _compiled.project_rotation_rows_svd(R.reshape(-1))
+    return R
 
 
 def geodesic_angle(R1: ArrayLike, R2: ArrayLike) -> np.ndarray:
@@ -248,11 +261,10 @@ def geodesic_angle(R1: ArrayLike, R2: ArrayLike) -> np.ndarray:
     Returns:
         Angles, shape ``(...)``.
     """
-    M = np.swapaxes(np.asarray(R1, dtype=float), -1, -2) @ np.asarray(R2, dtype=float)
-    # atan2(sin θ, cos θ) rather than arccos(cos θ): arccos cannot resolve angles below ~1e-8 near cos = 1.
-    sin_theta = np.linalg.norm(vee(M), axis=-1)
-    cos_theta = 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1.0)
-    return np.arctan2(sin_theta, cos_theta)
+    a, b, batch = _matrix_pairs(R1, R2, ("R1", "R2"))
+    angles = np.empty(batch)
+    _compiled.geodesic_angle_rows(a, b, angles.reshape(-1))
+    return angles[()]  # a float64 scalar for one pair, as numpy's own ufuncs return
 
 
 def attitude_error(R: ArrayLike, R_d: ArrayLike) -> np.ndarray:
@@ -260,7 +272,7 @@ def attitude_error(R: ArrayLike, R_d: ArrayLike) -> np.ndarray:
 
     Zero at ``R = R_d``; to first order equals the rotation vector taking ``R`` to ``R_d`` in body axes.
     """
-    R = np.asarray(R, dtype=float)
-    R_d = np.asarray(R_d, dtype=float)
-    # vee reads only the skew part, so vee(M) is already ½·vee(M − Mᵀ).
-    return vee(np.swapaxes(R, -1, -2) @ R_d)
+    a, b, batch = _matrix_pairs(R, R_d, ("R", "R_d"))
+    e_R = np.empty(batch + (3,))
+    _compiled.attitude_error_rows(a, b, e_R.reshape(-1, 3))
+    return e_R

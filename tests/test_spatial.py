@@ -91,3 +91,82 @@ def test_geodesic_angle_and_attitude_error():
     assert spatial.geodesic_angle(R1, spatial.rot_y(1e-10)) == pytest.approx(1e-10, rel=1e-6)
     # e_R = ½vee(RᵀR_d − R_dᵀR) = sin(θ)·axis for a rotation of θ about an axis.
     np.testing.assert_allclose(spatial.attitude_error(R1, R2), [np.sin(0.3), 0.0, 0.0], atol=1e-14)
+
+
+# The numpy formulas spatial computed before it called the compiled kernels: oracles of its behaviour.
+def numpy_normalize_quat(q):
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def numpy_project_to_so3(M):
+    U, _, Vt = np.linalg.svd(M)
+    d = np.sign(np.linalg.det(U @ Vt))
+    U = U.copy()
+    U[..., :, 2] *= np.where(d == 0.0, 1.0, d)[..., None]
+    return U @ Vt
+
+
+def numpy_geodesic_angle(R1, R2):
+    M = np.swapaxes(R1, -1, -2) @ R2
+    return np.arctan2(np.linalg.norm(spatial.vee(M), axis=-1), 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1.0))
+
+
+def numpy_attitude_error(R, R_d):
+    return spatial.vee(np.swapaxes(R, -1, -2) @ R_d)
+
+
+def test_spatial_is_the_compiled_kernels_row_by_row(rng):
+    """Each batched spatial function gives, row for row, what its compiled kernel gives on a state-like row."""
+    from rwvtol_gym.vehicles import _compiled
+
+    n = 300
+    R, R_d = random_rotations(rng, n), random_rotations(rng, n)
+    R_d[:3] = R[:3]  # θ = 0, and angles near 0 and π: the ends of atan2
+    R_d[3:6] = R[3:6] @ spatial.rot_z(rng.uniform(-1e-9, 1e-9, 3))
+    R_d[6:9] = R[6:9] @ spatial.rot_y(np.pi - rng.uniform(0.0, 1e-9, 3))
+    # The env's rows hold R and R_d at offsets (6 in its kinematics row, 12 in its reference row).
+    kin, ref = rng.normal(size=(n, 18)), rng.normal(size=(n, 24))
+    kin[:, 6:15], ref[:, 12:21] = R.reshape(n, 9), R_d.reshape(n, 9)
+    e_R = np.array([_compiled.attitude_error(kin[i], 6, ref[i], 12) for i in range(n)])
+    theta = np.array([_compiled.geodesic_angle(kin[i], 6, ref[i], 12) for i in range(n)])
+    np.testing.assert_array_equal(spatial.attitude_error(R, R_d), e_R)
+    np.testing.assert_array_equal(spatial.geodesic_angle(R, R_d), theta)
+
+    q = rng.normal(size=(n, 4))
+    rows = q.copy()
+    for i in range(n):
+        _compiled.normalize_quaternion(rows[i], 0)
+    np.testing.assert_array_equal(spatial.normalize_quat(q), rows)
+    R_q = np.array([_compiled.quaternion_to_rotation(*row) for row in rows]).reshape(n, 3, 3)
+    np.testing.assert_array_equal(spatial.quat_to_rot(rows), R_q)
+
+
+def test_spatial_keeps_its_numpy_results_shapes_and_dtypes(rng):
+    """Against the numpy formulas to 1e-15, with broadcasting, float32 and list inputs, and 0-d results."""
+    R = random_rotations(rng, 60).reshape(4, 15, 3, 3)
+    R_d = random_rotations(rng, 15)  # broadcasts against R's leading (4,)
+    M = R + 1e-3 * rng.normal(size=R.shape)
+    M[0, 0] = np.diag([1.0, 1.0, -1.0])  # a reflection: the determinant fix
+    M[0, 1] = 3.0 * rng.normal(size=(3, 3))  # far from SO(3)
+    q = rng.normal(size=(4, 15, 4))
+    for got, want in [
+        (spatial.attitude_error(R, R_d), numpy_attitude_error(R, R_d)),
+        (spatial.geodesic_angle(R, R_d), numpy_geodesic_angle(R, R_d)),
+        (spatial.project_to_so3(M), numpy_project_to_so3(M)),
+        (spatial.normalize_quat(q), numpy_normalize_quat(q)),
+        (spatial.geodesic_angle(R_d[0], R[0]), numpy_geodesic_angle(R_d[0], R[0])),
+        (spatial.attitude_error(R[1, 2].astype(np.float32), R_d[2].tolist()),
+         numpy_attitude_error(R[1, 2].astype(np.float32).astype(float), R_d[2])),
+    ]:  # fmt: skip
+        assert got.shape == np.shape(want) and got.dtype == np.float64
+        np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-15)
+    assert isinstance(spatial.geodesic_angle(np.eye(3), np.eye(3)), np.float64)  # a scalar, as before
+    q0, M0 = q.copy(), M.copy()
+    spatial.normalize_quat(q)
+    spatial.project_to_so3(M)
+    np.testing.assert_array_equal(q, q0)  # the in-place kernels work on copies
+    np.testing.assert_array_equal(M, M0)
+    with pytest.raises(ValueError, match="shape"):
+        spatial.attitude_error(np.eye(3), np.eye(4))
+    with pytest.raises(ValueError, match="shape"):
+        spatial.normalize_quat(np.ones(3))

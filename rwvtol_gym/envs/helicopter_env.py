@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from rwvtol_gym.envs.core import InitialStateRanges, Limits, NominalState, Task, VehicleSpec
+from rwvtol_gym.envs.docstrings import shared_sections
 from rwvtol_gym.envs.rotorcraft_env import RotorcraftEnv
 from rwvtol_gym.envs.vector import RotorcraftVectorEnv
 from rwvtol_gym.tasks import Circle, Setpoint
@@ -56,6 +57,7 @@ def track_task(params: helicopter.Params) -> Task:
     )
 
 
+@shared_sections
 class HelicopterEnv(RotorcraftEnv):
     """Single-main-rotor helicopter with a tail rotor (report §3.2; Mahony & Hamel model family).
 
@@ -97,12 +99,7 @@ class HelicopterEnv(RotorcraftEnv):
     | ref_body_rates   | 3    | ω_d                                      | rad/s  |
 
     ## Rewards
-    ``r = exp(−c) − w_u·mean((a − a_trim)²) − w_Δ·mean((a − a_prev)²) − w_term·[terminated]`` with
-    ``c = w_p‖e_p‖ + w_R θ + w_v‖e_v‖ + w_ω‖ω − ω_d‖``, θ the geodesic angle between R and R_d; weights
-    from ``reward_weights`` (defaults: w_p 1, w_R 0.5, w_v 0.1, w_ω 0.05, w_u 0.02, w_Δ 0.02, w_term 50).
-    The tracking term is 0 on the terminating step. ``info`` contains the individual reward terms
-    (``reward_tracking``, ``reward_effort``, ``reward_smoothness``, ``reward_termination``, which sum to the
-    reward) and the errors (``position_error``, ``attitude_error``, ``velocity_error``, ``rate_error``).
+    {rewards}
 
     ## Starting State
     ``Hover``: at the origin ± U(1 m) per axis, velocity ± U(0.5 m/s), ZYX angles ± U(0.3, 0.3, 0.5 rad)
@@ -112,32 +109,15 @@ class HelicopterEnv(RotorcraftEnv):
     at R_d = R_trim. ``reset(options={"initial_state": "nominal"})`` pins the nominal state (or pass a state).
 
     ## Episode End
-    Termination (reason in ``info["termination_reason"]``): non-finite state, more than 5 m from the
-    reference, tilt beyond 80°, speed above 20 m/s or body rates above 30 rad/s. Truncation: 1000 steps
-    (10 s) through ``register(max_episode_steps=...)``.
+    {episode_end}
 
     ## Disturbances
-    Off by default (all-off options run the nominal code, bit for bit). ``disturbances=`` takes a
-    :class:`rwvtol_gym.disturbances.Disturbances`, a dict of its fields, or a condition name (``"nominal"``,
-    ``"wind"``, ``"gusts"``, ``"mismatch"``, ``"noise"``, ``"lag"``): constant wind plus Dryden gusts acting
-    through its momentum drag −Q(v − w) (an extra world force Q·w and its moment about the CoM);
-    random force/torque impulses; per-episode randomisation of mass, inertia, thrust/drag coefficients and arm
-    length (``env.params`` stays nominal, the physics runs the randomised ones: ``true_params`` in the reset
-    info); Gaussian sensor noise and an observation delay; a first-order actuator lag on the physical command.
-    Everything is drawn from the episode's seed; with wind, ``info["wind"]`` is the wind vector (m/s). Models
-    and numbers: :mod:`rwvtol_gym.disturbances`.
+    {disturbances}
+    Wind and gusts act through the helicopter's momentum drag −Q(v − w): an extra world force Q·w and its moment
+    about the CoM.
 
     ## Arguments
-    | Parameter      | Type               | Default    | Description                                   |
-    |----------------|--------------------|------------|-----------------------------------------------|
-    | task           | str                | "Hover"    | "Hover" or "Track" (set by the registered id) |
-    | params         | str or Params      | "xcell60"  | preset name ("report", "xcell60") or Params   |
-    | control_hz     | float              | 100        | action rate (Hz)                              |
-    | physics_hz     | float              | 1000       | RK4 rate (Hz), multiple of control_hz         |
-    | reward_weights | RewardWeights/dict | defaults   | reward weights (see Rewards)                  |
-    | render_mode    | str or None        | None       | "rgb_array" or "human"                        |
-    | disturbances   | see Disturbances   | None (off) | disturbance / mismatch options                |
-    | integral_observation | bool          | False      | append ∫ position error dt (3, m·s) to the obs |
+    {arguments}
 
     ## Version History
     * v0: Initial version.

@@ -8,6 +8,7 @@ import numpy as np
 
 from rwvtol_gym import spatial
 from rwvtol_gym.envs.core import InitialStateRanges, Limits, NominalState, Task, VehicleSpec
+from rwvtol_gym.envs.docstrings import shared_sections
 from rwvtol_gym.envs.rotorcraft_env import RotorcraftEnv
 from rwvtol_gym.envs.vector import RotorcraftVectorEnv
 from rwvtol_gym.tasks import Setpoint, Sinusoid
@@ -54,6 +55,7 @@ def track_task(params: tiltquad.Params) -> Task:
     )
 
 
+@shared_sections
 class TiltQuadEnv(RotorcraftEnv):
     """Quadrotor with four tilting propellers (report §3.4, Ryll et al. 2012): over-actuated, 8 inputs.
 
@@ -96,12 +98,7 @@ class TiltQuadEnv(RotorcraftEnv):
     | ref_body_rates   | 3    | ω_d                                      | rad/s  |
 
     ## Rewards
-    ``r = exp(−c) − w_u·mean((a − a_trim)²) − w_Δ·mean((a − a_prev)²) − w_term·[terminated]`` with
-    ``c = w_p‖e_p‖ + w_R θ + w_v‖e_v‖ + w_ω‖ω − ω_d‖``, θ the geodesic angle between R and R_d; weights
-    from ``reward_weights`` (defaults: w_p 1, w_R 0.5, w_v 0.1, w_ω 0.05, w_u 0.02, w_Δ 0.02, w_term 50).
-    The tracking term is 0 on the terminating step. ``info`` contains the individual reward terms
-    (``reward_tracking``, ``reward_effort``, ``reward_smoothness``, ``reward_termination``, which sum to the
-    reward) and the errors (``position_error``, ``attitude_error``, ``velocity_error``, ``rate_error``).
+    {rewards}
 
     ## Starting State
     ``Hover``: at the origin ± U(1 m) per axis, velocity ± U(0.5 m/s), ZYX angles ± U(0.3, 0.3, 0.5 rad),
@@ -110,32 +107,15 @@ class TiltQuadEnv(RotorcraftEnv):
     0.1 rad, 0.1 rad/s); ``reset(options={"initial_state": "nominal"})`` pins it exactly (or pass a state).
 
     ## Episode End
-    Termination (reason in ``info["termination_reason"]``): non-finite state, more than 5 m from the
-    reference, tilt beyond 90°, speed above 20 m/s or body rates above 30 rad/s. Truncation: 1000 steps
-    (10 s) through ``register(max_episode_steps=...)``.
+    {episode_end}
 
     ## Disturbances
-    Off by default (all-off options run the nominal code, bit for bit). ``disturbances=`` takes a
-    :class:`rwvtol_gym.disturbances.Disturbances`, a dict of its fields, or a condition name (``"nominal"``,
-    ``"wind"``, ``"gusts"``, ``"mismatch"``, ``"noise"``, ``"lag"``): constant wind plus Dryden gusts acting
-    through a quadratic body drag −½ρ·C_dA·‖v − w‖(v − w) (C_dA 0.05 m² by default, assumed);
-    random force/torque impulses; per-episode randomisation of mass, inertia, thrust/drag coefficients and arm
-    length (``env.params`` stays nominal, the physics runs the randomised ones: ``true_params`` in the reset
-    info); Gaussian sensor noise and an observation delay; a first-order actuator lag on the physical command.
-    Everything is drawn from the episode's seed; with wind, ``info["wind"]`` is the wind vector (m/s). Models
-    and numbers: :mod:`rwvtol_gym.disturbances`.
+    {disturbances}
+    Wind and gusts act through a quadratic body drag −½ρ·C_dA·‖v − w‖(v − w) (C_dA 0.05 m² by default,
+    assumed).
 
     ## Arguments
-    | Parameter      | Type               | Default       | Description                                   |
-    |----------------|--------------------|---------------|-----------------------------------------------|
-    | task           | str                | "Hover"       | "Hover" or "Track" (set by the registered id) |
-    | params         | str or Params      | "realistic"   | preset name ("report", "realistic") or Params |
-    | control_hz     | float              | 100           | action rate (Hz)                              |
-    | physics_hz     | float              | 1000          | RK4 rate (Hz), multiple of control_hz         |
-    | reward_weights | RewardWeights/dict | defaults      | reward weights (see Rewards)                  |
-    | render_mode    | str or None        | None          | "rgb_array" or "human"                        |
-    | disturbances   | see Disturbances   | None (off)    | disturbance / mismatch options                |
-    | integral_observation | bool          | False         | append ∫ position error dt (3, m·s) to the obs |
+    {arguments}
 
     ## Version History
     * v0: Initial version.

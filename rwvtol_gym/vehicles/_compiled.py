@@ -1,16 +1,20 @@
 """Compiled attitude helpers shared by the vehicle kernels (numba, one vehicle row at a time).
 
 The vehicle modules keep their equations in per-row kernels (see :mod:`rwvtol_gym.integrators`); what they
-share is attitude bookkeeping on a state row, the compiled counterparts of :mod:`rwvtol_gym.spatial` (which
-stays the numpy reference; tests/test_compiled.py checks each against it):
+share is attitude bookkeeping on a state row, the rotation formulas that :mod:`rwvtol_gym.spatial` (the
+batched public API) calls too (tests/test_spatial.py checks spatial against these kernels, and
+tests/test_compiled.py the Newton–Schulz projection against the SVD):
 
 - :func:`project_rotation`: the polar factor of ``M`` — the nearest rotation in the Frobenius norm, the same
   matrix as :func:`rwvtol_gym.spatial.project_to_so3` (SVD with the determinant fix) — computed by Newton–Schulz
   iteration when ``M`` is close to a rotation (always, after an integrator step) and by that SVD otherwise;
-- :func:`normalize_quaternion` (``spatial.normalize_quat``) and :func:`quaternion_to_rotation`, the one
-  implementation of ``R(q)``: :func:`rwvtol_gym.spatial.quat_to_rot` calls it through
-  :func:`quaternion_rows_to_rotation`;
+- :func:`normalize_quaternion` and :func:`quaternion_to_rotation`, the one implementation of ``R(q)``;
+- :func:`relative_rotation` ``RᵀR_d``, :func:`attitude_error` ``e_R`` and :func:`geodesic_angle`, the attitude
+  errors of the env's observation and reward;
 - :func:`kinematics`: the Python side of each vehicle's ``kinematics(state)`` rows (p, ṗ, R, ω).
+
+:mod:`rwvtol_gym.spatial` calls these (through the ``*_rows`` loops) for ``quat_to_rot``, ``normalize_quat``,
+``project_to_so3`` (the SVD path), ``attitude_error`` and ``geodesic_angle``, so each formula is written once.
 """
 
 from __future__ import annotations
@@ -130,6 +134,85 @@ def quaternion_rows_to_rotation(q: np.ndarray, out: np.ndarray) -> None:
         R = quaternion_to_rotation(q[i, 0], q[i, 1], q[i, 2], q[i, 3])
         for j in range(9):
             out[i, j] = R[j]
+
+
+@row_loop
+def project_rotation_rows_svd(x: np.ndarray) -> None:
+    """Replace each row-major 3×3 matrix ``x[9n:9n+9]`` of the flat array ``x`` by its nearest rotation, by SVD.
+
+    The batch form of the SVD path of :func:`project_rotation` (``R = U diag(1, 1, sign det(U Vᵀ)) Vᵀ``), without
+    the Newton–Schulz shortcut: :func:`rwvtol_gym.spatial.project_to_so3` calls it.
+    """
+    for n in range(x.shape[0] // 9):
+        _project_rotation_svd(x, 9 * n)
+
+
+@row_kernel
+def normalize_quaternion_rows(x: np.ndarray) -> None:
+    """:func:`normalize_quaternion` of each quaternion ``x[4n:4n+4]`` of the flat array ``x``, in place."""
+    for n in range(x.shape[0] // 4):
+        normalize_quaternion(x, 4 * n)
+
+
+@row_kernel
+def relative_rotation(a: np.ndarray, i: int, b: np.ndarray, j: int) -> tuple[float, ...]:
+    """``M = AᵀB`` row-major, of the row-major 3×3 matrices ``A = a[i:i+9]`` and ``B = b[j:j+9]``.
+
+    ``M[r][c] = Σ_k A[k][r] B[k][c]``, summed over k = 0, 1, 2 in that order (the order of the env's
+    observation pass, so that it can call this kernel and keep its numbers bit for bit).
+    """
+    return (
+        a[i] * b[j] + a[i + 3] * b[j + 3] + a[i + 6] * b[j + 6],
+        a[i] * b[j + 1] + a[i + 3] * b[j + 4] + a[i + 6] * b[j + 7],
+        a[i] * b[j + 2] + a[i + 3] * b[j + 5] + a[i + 6] * b[j + 8],
+        a[i + 1] * b[j] + a[i + 4] * b[j + 3] + a[i + 7] * b[j + 6],
+        a[i + 1] * b[j + 1] + a[i + 4] * b[j + 4] + a[i + 7] * b[j + 7],
+        a[i + 1] * b[j + 2] + a[i + 4] * b[j + 5] + a[i + 7] * b[j + 8],
+        a[i + 2] * b[j] + a[i + 5] * b[j + 3] + a[i + 8] * b[j + 6],
+        a[i + 2] * b[j + 1] + a[i + 5] * b[j + 4] + a[i + 8] * b[j + 7],
+        a[i + 2] * b[j + 2] + a[i + 5] * b[j + 5] + a[i + 8] * b[j + 8],
+    )
+
+
+@row_kernel
+def _skew_vee(m: tuple[float, ...]) -> tuple[float, float, float]:
+    # vee of the skew part ½(M − Mᵀ) of a row-major M.
+    return 0.5 * (m[7] - m[5]), 0.5 * (m[2] - m[6]), 0.5 * (m[3] - m[1])
+
+
+@row_kernel
+def attitude_error(a: np.ndarray, i: int, b: np.ndarray, j: int) -> tuple[float, float, float]:
+    """``e_R = ½ vee(RᵀR_d − R_dᵀR)`` of ``R = a[i:i+9]`` and ``R_d = b[j:j+9]`` (row-major), body axes.
+
+    The one implementation of :func:`rwvtol_gym.spatial.attitude_error` (report §4.3).
+    """
+    return _skew_vee(relative_rotation(a, i, b, j))
+
+
+@row_kernel
+def geodesic_angle(a: np.ndarray, i: int, b: np.ndarray, j: int) -> float:
+    """Angle (rad, in [0, π]) of ``M = RᵀR_d`` for ``R = a[i:i+9]``, ``R_d = b[j:j+9]``: the distance on SO(3).
+
+    ``atan2(‖vee(M)‖, (tr M − 1)/2)`` rather than ``arccos((tr M − 1)/2)``, which cannot resolve angles below
+    ~1e-8. The one implementation of :func:`rwvtol_gym.spatial.geodesic_angle`.
+    """
+    m = relative_rotation(a, i, b, j)
+    e0, e1, e2 = _skew_vee(m)
+    return math.atan2(math.sqrt(e0 * e0 + e1 * e1 + e2 * e2), 0.5 * (m[0] + m[4] + m[8] - 1.0))
+
+
+@row_kernel
+def attitude_error_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """:func:`attitude_error` of the matrices ``a[9n:9n+9]``, ``b[9n:9n+9]`` (flat arrays) into ``out[n]``."""
+    for n in range(out.shape[0]):
+        out[n, 0], out[n, 1], out[n, 2] = attitude_error(a, 9 * n, b, 9 * n)
+
+
+@row_kernel
+def geodesic_angle_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """:func:`geodesic_angle` of the matrices ``a[9n:9n+9]``, ``b[9n:9n+9]`` (flat arrays) into ``out[n]``."""
+    for n in range(out.shape[0]):
+        out[n] = geodesic_angle(a, 9 * n, b, 9 * n)
 
 
 #: Layout of :func:`kinematics` rows (every vehicle): world position, world velocity, R row-major, body rates.
