@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 TORCH_SPEC ?= torch==2.13.0
 OUT ?= results
 
-.PHONY: venv demo test lint clean
+.PHONY: venv demo test lint cards clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,10 @@ demo: venv
 
 test: venv
 	$(BIN)/python -m pytest -q
+
+# After training: the model card README.md of every finished run under agents/, from its files.
+cards: venv
+	$(BIN)/python -m rwvtol_gym.hub cards
 
 lint: venv
 	$(BIN)/ruff check .

@@ -87,6 +87,7 @@ from rwvtol_gym.training import (
     ALGOS,
     RUN_KEYS,
     TrainConfig,
+    algo_class,
     latest_checkpoint,
     learning_rate,
     load_hyperparams,
@@ -468,10 +469,7 @@ def _model_timesteps(model_zip: Path) -> int | None:
 
 def _sb3_default(algo: str, name: str) -> Any:
     """The SB3 constructor's default of a hyperparameter (``inspect.Parameter.empty`` where it has none)."""
-    from stable_baselines3 import PPO, SAC, TD3
-
-    cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
-    parameter = inspect.signature(cls.__init__).parameters.get(name)
+    parameter = inspect.signature(algo_class(algo).__init__).parameters.get(name)
     return inspect.Parameter.empty if parameter is None else parameter.default
 
 

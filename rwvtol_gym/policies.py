@@ -15,8 +15,21 @@ from typing import Any
 
 import gymnasium as gym
 
-#: The agents shipped with the repository.
-AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
+
+def _agents_dir() -> Path:
+    """The shipped agents: the wheel's packaged copy where there is one, else the checkout's ``agents/``.
+
+    An installed wheel carries them as package data in ``rwvtol_gym/agents/`` (``pyproject.toml`` maps
+    ``rwvtol_gym.agents`` to the repository's ``agents/``); a checkout or an editable install has no such
+    directory and reads the repository's own ``agents/`` next to the package.
+    """
+    package = Path(__file__).resolve().parent
+    packaged = package / "agents"
+    return packaged if packaged.is_dir() else package.parent / "agents"
+
+
+#: The agents shipped with the repository (in a checkout) or with the wheel (installed).
+AGENTS_DIR = _agents_dir()
 _SEED_DIR = re.compile(r"^seed-(\d+)$")
 
 

@@ -9,6 +9,7 @@
     progress.csv            SB3's training log across resumes (the learning curve), plus learning_curve.png
     evaluations.npz         SB3's periodic evaluation record across resumes
     evaluation.json         the harness's metrics on fixed seeds after training (strict JSON: NaN is null)
+    README.md               the model card, generated from the files above (rwvtol_gym.hub)
     checkpoints/steps_<N>/  model.zip (+ vecnormalize.pkl) after N environment steps, for --resume
     events.out.tfevents*    tensorboard logs (``tensorboard --logdir DIR``)
 
@@ -63,7 +64,10 @@ import yaml
 
 import rwvtol_gym  # noqa: F401  (registers the ids)
 
-ALGOS = ("ppo", "sac", "td3")
+# SB3's PPO, SAC and TD3, and SB3-contrib's TQC (SAC with a distributional critic that drops the top quantiles:
+# less over-estimation) and CrossQ (SAC with batch-normalised critics and no target network: high
+# sample efficiency at one gradient step per env step).
+ALGOS = ("ppo", "sac", "td3", "tqc", "crossq")
 
 # Hyperparameter names accepted per algorithm (passed to the SB3 constructor), mapped explicitly: no eval.
 _COMMON = {"learning_rate", "gamma", "policy_kwargs", "verbose", "seed", "device"}
@@ -74,9 +78,16 @@ ALGO_KWARGS = {
     | {"use_sde", "sde_sample_freq"},
     "sac": _COMMON
     | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "ent_coef"}
-    | {"use_sde", "sde_sample_freq"},
+    | {"target_entropy", "use_sde", "sde_sample_freq"},
     "td3": _COMMON
     | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "policy_delay"},
+    "tqc": _COMMON
+    | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "ent_coef"}
+    | {"target_entropy", "top_quantiles_to_drop_per_net", "use_sde", "sde_sample_freq"},
+    # no tau: CrossQ has no target network
+    "crossq": _COMMON
+    | {"buffer_size", "learning_starts", "batch_size", "train_freq", "gradient_steps", "ent_coef"}
+    | {"target_entropy", "policy_delay"},
 }
 # Run settings that are not SB3 constructor arguments.
 RUN_KEYS = {
@@ -98,7 +109,7 @@ class TrainConfig:
     """Everything a training run needs.
 
     Attributes:
-        algo: ``"ppo"``, ``"sac"`` or ``"td3"``.
+        algo: One of :data:`ALGOS`.
         env_id: A registered ``rwvtol/*`` id.
         hyperparams: Resolved hyperparameters (see :func:`load_hyperparams`).
         timesteps: Total environment steps (overrides ``n_timesteps``).
@@ -296,13 +307,17 @@ def _remove_leftovers(out: Path) -> list[Path]:
     return removed
 
 
-def _algo_class(algo: str) -> Any:
-    from stable_baselines3 import PPO, SAC, TD3
-
-    classes = {"ppo": PPO, "sac": SAC, "td3": TD3}
-    if algo not in classes:
+def algo_class(algo: str) -> Any:
+    """The SB3 (or SB3-contrib) class of an algorithm name of :data:`ALGOS`."""
+    if algo not in ALGOS:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
-    return classes[algo]
+    if algo in ("tqc", "crossq"):
+        import sb3_contrib
+
+        return {"tqc": sb3_contrib.TQC, "crossq": sb3_contrib.CrossQ}[algo]
+    import stable_baselines3
+
+    return getattr(stable_baselines3, algo.upper())
 
 
 def _make_env(cfg: TrainConfig, n_envs: int, seed: int) -> Any:
@@ -516,7 +531,7 @@ def train(cfg: TrainConfig) -> Path:
 
     if cfg.env_id not in gym.registry:
         raise ValueError(f"unknown env id {cfg.env_id!r}; registered rwvtol ids: {list(rwvtol_gym.ENV_IDS)}")
-    Algo = _algo_class(cfg.algo)
+    Algo = algo_class(cfg.algo)
     import torch
 
     torch.set_num_threads(max(1, cfg.threads))
@@ -731,6 +746,8 @@ def _harness_progress_callback() -> type:
 def write_evaluation(run_dir: str | Path, episodes: int = 20) -> dict[str, Any]:
     """Score a run's agent with the harness on seeds 10000.. and write ``evaluation.json`` (returned).
 
+    Also (re)writes the run's model card ``README.md`` from it (:func:`rwvtol_gym.hub.model_card`).
+
     The env gets the run's ``env_kwargs`` (e.g. its disturbances), as in training. Undefined metrics (a settle
     time that never came) are ``NaN`` in the returned record and ``null`` in the file.
     """
@@ -745,6 +762,11 @@ def write_evaluation(run_dir: str | Path, episodes: int = 20) -> dict[str, Any]:
     record |= {"timesteps": int(agent.model.num_timesteps), "env_kwargs": agent.env_kwargs}
     record |= {"aggregate": aggregate(metrics), "episodes": metrics_to_dicts(metrics)}
     _atomic_write_text(run_dir / "evaluation.json", json_text(record, indent=2))
+    # The model card (README.md) is generated from evaluation.json, so it is rewritten with it: a finished run
+    # never carries a card with older figures.
+    from rwvtol_gym.hub import CARD, model_card, read_run
+
+    _atomic_write_text(run_dir / CARD, model_card(read_run(run_dir)))
     return record
 
 
@@ -889,7 +911,7 @@ def load_agent(run_dir: str | Path) -> AgentPolicy:
         raise ValueError(f"{config_path}: env_id {env_id!r} is not a registered env id")
     if not isinstance(env_kwargs, dict):
         raise ValueError(f"{config_path}: env_kwargs must be a mapping, got {env_kwargs!r}")
-    Algo = _algo_class(config["algo"])
+    Algo = algo_class(config["algo"])
     try:
         model = Algo.load(str(model_path), device="cpu")
     except Exception as exc:  # a damaged zip fails anywhere in SB3's, torch's or pickle's code

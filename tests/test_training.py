@@ -30,7 +30,7 @@ def run_train(*args):
     return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", "tqc", "crossq"])
 def test_train_writes_a_loadable_agent_and_resumes(tmp_path, algo):
     out = tmp_path / "run"
     hp = tiny_hyperparams(tmp_path, algo)
@@ -38,6 +38,10 @@ def test_train_writes_a_loadable_agent_and_resumes(tmp_path, algo):
     assert r.returncode == 0, r.stderr[-2000:]
     for name in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt", "evaluation.json", "progress.csv"):
         assert (out / name).is_file(), name
+    # the model card is written with evaluation.json, from it
+    from rwvtol_gym.hub import model_card, read_run
+
+    assert (out / "README.md").read_text() == model_card(read_run(out))
     agent = load_agent(out)
     obs = np.zeros((3, 49), np.float32)
     action, _ = agent.predict(obs)
