@@ -13,6 +13,8 @@ Each ``baselines/<vehicle>.py`` holds that vehicle's controller only: gains, con
 The reproduction of the report (closed-loop and open-loop runs from its initial conditions, figures, the
 ``python -m baselines.report`` command line) is the :mod:`baselines.report` package, which imports the
 controllers; ``baselines.base`` holds the shared :class:`~baselines.base.BaselinePolicy` interface.
+Classical rivals with integral action (LQI, geometric SE(3) with integral terms) are :mod:`baselines.rivals`,
+built with ``make_rival`` / ``rival_class`` (re-exported here).
 """
 
 from __future__ import annotations
@@ -22,6 +24,9 @@ from typing import Any
 import gymnasium as gym
 
 from baselines.base import BaselinePolicy, _vehicle_name
+from baselines.rivals import make_rival, rival_class
+
+__all__ = ["BaselinePolicy", "baseline_class", "make_baseline", "make_rival", "rival_class"]
 
 
 def baseline_class(vehicle: str) -> type[BaselinePolicy]:
