@@ -86,12 +86,15 @@ from rwvtol_gym.training import (
     ALGO_KWARGS,
     ALGOS,
     RUN_KEYS,
+    SELECTION_DIR,
+    Selection,
     TrainConfig,
     algo_class,
     latest_checkpoint,
     learning_rate,
     load_hyperparams,
     train,
+    trained_timesteps,
     write_evaluation,
 )
 
@@ -131,7 +134,7 @@ METRICS = {
 DISTRIBUTIONS = ("uniform", "loguniform", "int", "choice")
 # Fields of config.yml that the grid entry determines (train() writes them); others are not compared.
 CONFIG_FIELDS = ("algo", "env_id", "env_kwargs", "seed", "n_envs", "timesteps", "normalize", "action_noise")
-CONFIG_FIELDS += ("policy", "hyperparams", "curriculum")
+CONFIG_FIELDS += ("policy", "hyperparams", "curriculum", "select_best")
 TOKEN_NAME = ".grid-token"
 POLL_S = 1.0
 
@@ -213,6 +216,8 @@ class RunSpec:
             "policy": hp.get("policy", "MlpPolicy"),
             "hyperparams": {k: v for k, v in hp.items() if k not in RUN_KEYS},
             "curriculum": hp.get("curriculum"),
+            # train() stores the parsed entry (``true`` becomes its default episode count)
+            "select_best": asdict(sel) if (sel := Selection.from_hyperparams(hp.get("select_best"))) else None,
         }
         return yaml.safe_load(yaml.safe_dump(config))
 
@@ -523,7 +528,8 @@ def inspect_run(spec: RunSpec, run_dir: Path) -> tuple[str, str]:
     if diff:
         return "mismatch", "; ".join(diff)
     steps = _model_timesteps(run_dir / "model.zip") if (run_dir / "model.zip").is_file() else None
-    trained = steps is not None and steps >= spec.timesteps
+    # a run that ships its best snapshot (select_best) has a model.zip of fewer steps than it trained
+    trained = steps is not None and (trained_timesteps(run_dir) or 0) >= spec.timesteps
     if trained:
         try:
             record = json.loads((run_dir / "evaluation.json").read_text())
@@ -695,6 +701,7 @@ def prune_run(run_dir: Path) -> None:
     The run still counts as finished (:func:`inspect_run` reads ``model.zip`` and ``evaluation.json``).
     """
     shutil.rmtree(run_dir / "checkpoints", ignore_errors=True)
+    shutil.rmtree(run_dir / SELECTION_DIR, ignore_errors=True)  # model.zip is a copy of its snapshot
     for events in run_dir.glob("events.out.tfevents.*"):
         events.unlink()
 

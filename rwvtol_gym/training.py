@@ -100,6 +100,7 @@ RUN_KEYS = {
     "policy",
     "env_kwargs",
     "curriculum",
+    "select_best",
 }
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
 
@@ -204,6 +205,114 @@ class Curriculum:
         return InitialStateCurriculum()
 
 
+#: First reset seed of the held-out episodes that choose the shipped snapshot (``select_best``): disjoint from
+#: the final record's (10000..) and the benchmark's (:data:`rwvtol_gym.benchmark.BENCHMARK_SEED`, 50000..).
+SELECTION_SEED = 20_000
+#: Where a run keeps its best snapshot so far (``selection/steps_<N>/``) and, at the end, its record.
+SELECTION_DIR, SELECTION_RECORD = "selection", "selection.json"
+
+
+@dataclass(frozen=True)
+class Selection:
+    """Ship the run's best policy snapshot, judged on held-out episodes, instead of its last one.
+
+    A PPO hover policy's steady offset wanders from update to update: on the five Hexacopter-Hover-v1 seeds the
+    median final position error of the 8 progress episodes moved between 0.7 and 11 cm across the evaluations of
+    one run, and the last evaluation was the best in none of the five. Every ``eval_freq`` steps the policy flies
+    ``episodes`` episodes (reset seeds :data:`SELECTION_SEED` ..); the best by (strict success rate, success
+    rate, −median final position error, −median final attitude error) is kept in ``selection/steps_<N>/`` and
+    becomes the run's ``model.zip`` at the end, with ``selection.json`` saying which step it is and how long the
+    run trained. The choice never sees the seeds of ``evaluation.json`` or of the benchmark. YAML:
+    ``select_best: {episodes: 16}`` (or ``true`` for the default).
+
+    Attributes:
+        episodes: Held-out episodes per evaluation (≥ 1).
+    """
+
+    episodes: int = 16
+
+    def __post_init__(self) -> None:
+        if isinstance(self.episodes, bool) or not isinstance(self.episodes, int) or self.episodes < 1:
+            raise ValueError(f"select_best.episodes must be an integer >= 1, got {self.episodes!r}")
+
+    @classmethod
+    def from_hyperparams(cls, raw: Any) -> Selection | None:
+        """The selection of the YAML's ``select_best:`` entry (``None`` where absent or false).
+
+        Raises:
+            ValueError: For a malformed entry, naming the key.
+        """
+        if raw is None or raw is False:
+            return None
+        if raw is True:
+            return cls()
+        if not isinstance(raw, dict) or not set(raw) <= {"episodes"}:
+            raise ValueError(f"select_best must be true or a mapping with the key 'episodes', got {raw!r}")
+        return cls(**raw)
+
+    @property
+    def seeds(self) -> list[int]:
+        """The held-out reset seeds."""
+        return list(range(SELECTION_SEED, SELECTION_SEED + self.episodes))
+
+    @staticmethod
+    def score(record: dict[str, Any]) -> tuple[float, float, float, float]:
+        """The ordering key of a snapshot's record (greater is better)."""
+        return (
+            record["strict_success"],
+            record["success"],
+            -record["final_position_error"],
+            -record["final_attitude_error"],
+        )
+
+
+def best_snapshot(out: Path) -> tuple[Path, dict[str, Any]] | None:
+    """The newest complete snapshot ``out/selection/steps_<N>/`` and its ``score.json``, or ``None``."""
+    found = []
+    directory = Path(out) / SELECTION_DIR
+    if directory.is_dir():
+        for p in directory.iterdir():
+            if re.fullmatch(rf"{CHECKPOINT_PREFIX}\d+", p.name) and (p / "score.json").is_file():
+                found.append((int(p.name[len(CHECKPOINT_PREFIX) :]), p))
+    for _, p in sorted(found, reverse=True):
+        try:
+            return p, json.loads((p / "score.json").read_text())
+        except (OSError, ValueError):
+            continue
+    return None
+
+
+def trained_timesteps(run_dir: str | Path) -> int | None:
+    """How many steps the run in ``run_dir`` trained: its ``model.zip``'s, or, for a run that shipped a selected
+    snapshot, the count in ``selection.json`` (``None`` where neither can be read)."""
+    run_dir = Path(run_dir)
+    try:
+        return int(json.loads((run_dir / SELECTION_RECORD).read_text())["trained_timesteps"])
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    return _model_steps(run_dir / "model.zip") if (run_dir / "model.zip").is_file() else None
+
+
+def _keep_snapshots_up_to(out: Path, steps: int) -> None:
+    """Drop the selection snapshots taken after ``steps`` (the part of a resumed run that is redone; all of them,
+    with ``steps`` −1, for a fresh run), and a ``selection.json`` of an earlier end."""
+    (Path(out) / SELECTION_RECORD).unlink(missing_ok=True)
+    directory = Path(out) / SELECTION_DIR
+    if directory.is_dir():
+        for p in directory.iterdir():
+            if re.fullmatch(rf"{CHECKPOINT_PREFIX}\d+", p.name) and int(p.name[len(CHECKPOINT_PREFIX) :]) > steps:
+                shutil.rmtree(p)
+
+
+def _ship_snapshot(snapshot: Path, out: Path, trained: int, score: dict[str, Any]) -> None:
+    """Make a selection snapshot the run's ``model.zip`` (+ statistics), and record the choice."""
+    for name in ("vecnormalize.pkl", "model.zip"):  # statistics first, as save_run
+        if (snapshot / name).is_file():
+            _atomic_save(lambda tmp, src=snapshot / name: shutil.copyfile(src, tmp), out / name)
+    record = {"selected_timesteps": score["timesteps"], "trained_timesteps": int(trained), "score": score}
+    _atomic_write_text(out / SELECTION_RECORD, json.dumps(record, indent=2) + "\n")
+
+
 def load_hyperparams(path: str | Path, env_id: str, algo: str) -> dict[str, Any]:
     """Hyperparameters for ``env_id`` from a YAML file keyed by env id, on top of its ``default:`` entry.
 
@@ -294,7 +403,7 @@ def _atomic_write_text(path: Path, text: str) -> None:
 def _remove_leftovers(out: Path) -> list[Path]:
     """Remove the hidden temporary files and checkpoint directories that a killed run left in ``out``."""
     removed = []
-    for directory in (out, out / "checkpoints"):
+    for directory in (out, out / "checkpoints", out / SELECTION_DIR):
         if not directory.is_dir():
             continue
         for p in directory.iterdir():
@@ -395,11 +504,17 @@ def save_checkpoint(model: Any, out: Path) -> Path:
     Returns:
         The checkpoint directory.
     """
-    final = Path(out) / "checkpoints" / f"{CHECKPOINT_PREFIX}{model.num_timesteps}"
+    return _save_snapshot(model, Path(out) / "checkpoints" / f"{CHECKPOINT_PREFIX}{model.num_timesteps}")
+
+
+def _save_snapshot(model: Any, final: Path, extra: dict[str, str] | None = None) -> Path:
+    """``model`` (+ statistics, + ``extra`` text files) as the directory ``final``, whole or not at all."""
     tmp = _tmp_path(final)
     tmp.mkdir(parents=True)  # plain mkdir, not mkdtemp (mode 0700): the umask's permissions
     try:
         save_run(model, tmp)
+        for name, text in (extra or {}).items():
+            (tmp / name).write_text(text)
         if not final.exists():
             os.rename(tmp, final)
     finally:
@@ -544,6 +659,7 @@ def train(cfg: TrainConfig) -> Path:
     checkpoint_freq = int(hp.pop("checkpoint_freq", 50_000))
     policy = hp.pop("policy", "MlpPolicy")
     curriculum = Curriculum.from_hyperparams(hp.pop("curriculum", None))
+    selection = Selection.from_hyperparams(hp.pop("select_best", None))
     # env keyword arguments from the YAML (e.g. reward weights), overridden by the command line's; a copy of
     # the config, so the caller's object stays as it was given
     cfg = dataclasses.replace(cfg, env_kwargs=dict(hp.pop("env_kwargs", None) or {}) | dict(cfg.env_kwargs))
@@ -590,6 +706,7 @@ def train(cfg: TrainConfig) -> Path:
             **kwargs,
         )
     resumed_at = model.num_timesteps if resume_from is not None else None
+    _keep_snapshots_up_to(out, resumed_at if resumed_at is not None else -1)
     progress = out / "progress.csv"
     keys = _trim_progress(progress, resumed_at) if resumed_at is not None and progress.is_file() else []
 
@@ -663,8 +780,10 @@ def train(cfg: TrainConfig) -> Path:
         "policy": policy,
         "hyperparams": hp,
         "curriculum": dataclasses.asdict(curriculum) if curriculum else None,
+        "select_best": dataclasses.asdict(selection) if selection else None,
     }
     _atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
+    progress_callback = HarnessProgress(cfg.env_id, cfg.env_kwargs, eval_freq, out, selection)
     with (out / "command.txt").open("a") as fh:
         fh.write(" ".join(shlex.quote(a) for a in sys.argv) + "\n")
     remaining = max(0, cfg.timesteps - model.num_timesteps)
@@ -676,11 +795,15 @@ def train(cfg: TrainConfig) -> Path:
                 total_timesteps=remaining,
                 callback=CallbackList(
                     ([curriculum.callback(cfg.timesteps)] if curriculum else [])
-                    + [Checkpoint(), evaluator, HarnessProgress(cfg.env_id, cfg.env_kwargs, eval_freq)]
+                    + [Checkpoint(), evaluator, progress_callback]
                 ),
                 reset_num_timesteps=resume_from is None,
                 progress_bar=cfg.progress_bar,
             )
+        if selection is not None and not interrupted.is_set() and progress_callback.last_at != model.num_timesteps:
+            # the policy after the last update is a candidate too
+            progress_callback.evaluate_now()
+            model.logger.dump(model.num_timesteps)
     model.logger.close()  # flushes the tensorboard events
     checkpoint = save_checkpoint(model, out)
     if interrupted.is_set():
@@ -689,7 +812,11 @@ def train(cfg: TrainConfig) -> Path:
         raise KeyboardInterrupt(
             f"interrupted at step {model.num_timesteps}: saved the checkpoint {checkpoint} (continue with --resume)"
         )
-    save_run(model, out)
+    best = best_snapshot(out) if selection else None
+    if best is None:
+        save_run(model, out)
+    else:
+        _ship_snapshot(best[0], out, trained=model.num_timesteps, score=best[1])
     plot_learning_curve(out)
     venv.close()
     eval_env.close()
@@ -715,30 +842,65 @@ def _harness_progress_callback() -> type:
         time to reach a precision target can be read from the learning curve (``time/time_elapsed``).
         """
 
-        def __init__(self, env_id: str, env_kwargs: dict[str, Any], every: int) -> None:
+        def __init__(
+            self,
+            env_id: str,
+            env_kwargs: dict[str, Any],
+            every: int,
+            out: Path | None = None,
+            selection: Selection | None = None,
+        ) -> None:
             super().__init__()
             self.env_id, self.env_kwargs, self.every = env_id, env_kwargs, max(1, int(every))
-            self.next_at = 0
+            self.out, self.selection = out, selection
+            self.seeds = selection.seeds if selection else list(range(10_000, 10_000 + PROGRESS_EPISODES))
+            self.next_at, self.last_at = 0, -1
+            self.best: tuple[float, ...] | None = None
 
         def _on_training_start(self) -> None:
             self.next_at = (self.num_timesteps // self.every + 1) * self.every
+            found = best_snapshot(self.out) if self.selection and self.out is not None else None
+            self.best = Selection.score(found[1]) if found else None
 
         def _on_step(self) -> bool:
             if self.num_timesteps < self.next_at:
                 return True
             self.next_at = (self.num_timesteps // self.every + 1) * self.every
+            self.evaluate_now()
+            return True
+
+        def evaluate_now(self) -> None:
+            """Evaluate the current policy, log it and (with a selection) keep it if it is the best so far."""
             from rwvtol_gym.evaluation import aggregate, evaluate
 
+            self.num_timesteps = self.last_at = self.model.num_timesteps
             venv = self.model.get_env()
             norm = venv if isinstance(venv, VecNormalize) else None
             agent = AgentPolicy(self.model, *((norm.obs_rms, norm.clip_obs, norm.epsilon) if norm else ()))
-            seeds = list(range(10_000, 10_000 + PROGRESS_EPISODES))
-            agg = aggregate(evaluate(agent, self.env_id, seeds, env_kwargs=self.env_kwargs))
-            self.logger.record("eval/success", agg["success_rate"])
-            self.logger.record("eval/strict_success", agg["strict_success_rate"])
-            self.logger.record("eval/final_position_error", agg["final_position_error"]["median"])
-            self.logger.record("eval/final_attitude_error", agg["final_attitude_error"]["median"])
-            return True
+            agg = aggregate(evaluate(agent, self.env_id, self.seeds, env_kwargs=self.env_kwargs))
+            record = {
+                "timesteps": int(self.num_timesteps),
+                "success": agg["success_rate"],
+                "strict_success": agg["strict_success_rate"],
+                "final_position_error": agg["final_position_error"]["median"],
+                "final_attitude_error": agg["final_attitude_error"]["median"],
+            }
+            for key in ("success", "strict_success", "final_position_error", "final_attitude_error"):
+                self.logger.record(f"eval/{key}", record[key])
+            if self.selection is not None and self.out is not None:
+                score = Selection.score(record)
+                if self.best is None or score > self.best:
+                    self._keep(record | {"seeds": [self.seeds[0], self.seeds[-1]]})
+                    self.best = score
+
+        def _keep(self, record: dict[str, Any]) -> None:
+            """Save the current policy as the best snapshot, then remove the older ones."""
+            directory = self.out / SELECTION_DIR
+            name = f"{CHECKPOINT_PREFIX}{self.num_timesteps}"
+            _save_snapshot(self.model, directory / name, {"score.json": json.dumps(record, indent=2) + "\n"})
+            for p in directory.iterdir():
+                if p.name != name and re.fullmatch(rf"{CHECKPOINT_PREFIX}\d+", p.name):
+                    shutil.rmtree(p)
 
     return HarnessProgress
 

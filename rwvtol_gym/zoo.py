@@ -17,9 +17,10 @@ has no ``--gym-packages`` option, so run directly it cannot find them)::
     python -m rwvtol_gym.zoo record_video --algo ppo --env rwvtol/Hexacopter-Hover-v1 -f logs -n 500
 
 What does not carry over: the recipes' ``eval_freq`` and ``checkpoint_freq`` are the zoo's ``--eval-freq`` and
-``--save-freq`` flags, not config keys, so they are left out; the zoo builds its training env from ``gym.make``
-copies (``DummyVecEnv``), not the batched env of :mod:`rwvtol_gym.training`, so it trains slower, on the same
-dynamics. ``enjoy`` makes its env with the config's ``env_kwargs`` (reward weights, disturbances);
+``--save-freq`` flags, not config keys, so they are left out, and ``select_best`` has no counterpart (the zoo
+saves its own ``best_model.zip``, by mean return, beside the last model); the zoo builds its training env from
+``gym.make`` copies (``DummyVecEnv``), not the batched env of :mod:`rwvtol_gym.training`, so it trains slower,
+on the same dynamics. ``enjoy`` makes its env with the config's ``env_kwargs`` (reward weights, disturbances);
 ``record_video`` only with those of its own ``--env-kwargs`` flag.
 """
 
@@ -42,7 +43,8 @@ ROOT = Path(__file__).resolve().parent.parent
 HYPERPARAMS_DIR = ROOT / "agents" / "hyperparams"
 ZOO_DIR = HYPERPARAMS_DIR / "zoo"
 # Recipe keys with no zoo config counterpart (see the module docstring).
-DROPPED = ("eval_freq", "checkpoint_freq")
+# select_best has none: the zoo keeps its own best_model.zip (by mean return) beside the last model.
+DROPPED = ("eval_freq", "checkpoint_freq", "select_best")
 
 
 class InitialStateCurriculum(BaseCallback):

@@ -303,3 +303,17 @@ def test_a_failing_run_is_reported_and_the_grid_goes_on(tmp_path, capsys):
     assert good["status"] == "finished" and good["timesteps"] == 512
     log = (tmp_path / "runs" / bad["run"] / "train.log").read_text()
     assert "Traceback" in log and "no_such_option" in log
+
+
+def test_a_run_that_ships_its_best_snapshot_counts_as_finished_and_prunes(tmp_path, capsys):
+    hp = TINY | {"select_best": {"episodes": 1}, "eval_freq": 512}
+    grid = write_grid(tmp_path, seeds=[0], hyperparams=hp, grid=[{"envs": [TILT], "algorithms": ["ppo"]}])
+    assert main([str(grid), "--sequential", "--no-progress", "--prune"]) == 0
+    (spec,) = load_grid(grid).runs
+    run_dir = spec.directory(tmp_path / "runs")
+    record = json.loads((run_dir / "selection.json").read_text())
+    assert record["trained_timesteps"] >= spec.timesteps
+    # model.zip may be an earlier snapshot than the run's end, and the run is still finished, not resumed
+    assert load_agent(run_dir).model.num_timesteps == record["selected_timesteps"]
+    assert inspect_run(spec, run_dir) == ("done", "")
+    assert not (run_dir / "selection").exists() and not (run_dir / "checkpoints").exists()

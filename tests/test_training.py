@@ -128,3 +128,46 @@ def test_curriculum_and_gsde_run_and_log_precision(tmp_path):
     config = yaml.safe_load((out / "config.yml").read_text())
     assert config["curriculum"] == {"start": 0.2, "until": 0.5} and config["hyperparams"]["use_sde"] is True
     assert load_agent(out).env_kwargs == {"reward_weights": {"precision": 0.5}}
+
+
+def test_select_best_ships_the_best_held_out_snapshot(tmp_path):
+    import csv
+    import json
+
+    from rwvtol_gym.training import SELECTION_SEED, Selection, trained_timesteps
+
+    out = tmp_path / "run"
+    hp = yaml.safe_load(tiny_hyperparams(tmp_path, "ppo").read_text())
+    hp["default"]["select_best"] = {"episodes": 2}
+    path = tmp_path / "select.yml"
+    path.write_text(yaml.safe_dump(hp))
+    r = run_train("--algo", "ppo", "--env", ENV, "--timesteps", "1024", "--hyperparams", str(path), "--out", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    record = json.loads((out / "selection.json").read_text())
+    with (out / "progress.csv").open() as fh:
+        evaluations = [row for row in csv.DictReader(fh) if row.get("eval/strict_success")]
+    # every evaluation, the final policy's included, was a candidate; the shipped one has the best score
+    keys = ("strict_success", "success", "final_position_error", "final_attitude_error")
+    scores = {
+        int(row["time/total_timesteps"]): Selection.score({k: float(row[f"eval/{k}"]) for k in keys})
+        for row in evaluations
+    }
+    assert max(scores) == record["trained_timesteps"] == trained_timesteps(out) >= 1024
+    assert scores[record["selected_timesteps"]] == max(scores.values())
+    assert record["score"]["seeds"] == [SELECTION_SEED, SELECTION_SEED + 1]
+    agent = load_agent(out)
+    assert agent.model.num_timesteps == record["selected_timesteps"]
+    evaluation = json.loads((out / "evaluation.json").read_text())
+    assert evaluation["timesteps"] == record["selected_timesteps"]
+    assert not set(evaluation["seeds"]) & set(range(SELECTION_SEED, SELECTION_SEED + 2))
+
+
+def test_select_best_entry_is_checked():
+    from rwvtol_gym.training import Selection
+
+    assert Selection.from_hyperparams(None) is None and Selection.from_hyperparams(False) is None
+    assert Selection.from_hyperparams(True) == Selection()
+    assert Selection.from_hyperparams({"episodes": 4}).seeds[-1] - Selection().seeds[0] == 3
+    for bad in ({"episodes": 0}, {"episodes": 2.5}, {"epsiodes": 4}, "yes"):
+        with pytest.raises(ValueError, match="select_best"):
+            Selection.from_hyperparams(bad)

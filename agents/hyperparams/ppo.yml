@@ -50,6 +50,10 @@ rwvtol/Hexacopter-Hover-v1:
   policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0, activation_fn: tanh}
   curriculum: {start: 0.1, until: 0.25}
   env_kwargs: {reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}}
+  # Ship the best snapshot on 16 held-out episodes (seeds 20000..), judged every 100k steps: the offset wanders
+  # from update to update (0.7-11 cm across one run's evaluations), and the last one was never the best.
+  select_best: {episodes: 16}
+  eval_freq: 100000
 rwvtol/Hexacopter-Track-v1: &track
   n_timesteps: 5000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -1.5, activation_fn: tanh}
