@@ -301,6 +301,14 @@ def _training_section(run: Run) -> list[str]:
         lines.append(f"| `{key}` | `{json.dumps(value)}` |")
     if cfg.get("curriculum"):
         lines.append(f"| curriculum | `{json.dumps(cfg['curriculum'])}` |")
+    selection = run.path / "selection.json"
+    if cfg.get("select_best") and selection.is_file():
+        record = json.loads(selection.read_text())
+        first, last = record["score"]["seeds"]
+        lines.append(
+            f"| shipped snapshot (`select_best`) | step {record['selected_timesteps']:,} of "
+            f"{record['trained_timesteps']:,}, the best on held-out episodes (seeds {first}..{last}) |"
+        )
     if run.command:
         command = run.command if run.command.startswith("python") else f"python {run.command}"
         lines += ["", "Command line:", "", "```bash", command, "```"]
