@@ -23,7 +23,8 @@ venv: $(BIN)/.installed
 demo: venv
 	$(BIN)/python -m baselines.report --out $(OUT)/report
 	$(BIN)/python -m rwvtol_gym.benchmark --out $(OUT) --episodes 10
-	$(BIN)/python -m rwvtol_gym.robustness --out $(OUT) --episodes 5
+	$(BIN)/python -m rwvtol_gym.robustness --out $(OUT) --episodes 10 --seeds-per-agent 1 \
+		--condition nominal --condition mismatch
 
 test: venv
 	$(BIN)/python -m pytest -q

@@ -1,4 +1,4 @@
-"""RL vs classical control: every env × {the report's baseline, each shipped agent} on the same episodes.
+"""RL vs classical control: every env × {the report's baseline, its fair rival, each agent} on the same episodes.
 
 Usage::
 
@@ -38,12 +38,13 @@ from rwvtol_gym.evaluation import (
     evaluate,
     metrics_to_dicts,
 )
-from rwvtol_gym.policies import AGENTS_DIR, policies_for
+from rwvtol_gym.policies import AGENTS_DIR, policies_for, single_threaded_torch
 from rwvtol_gym.statistics import SeedSummary, summarize
 from rwvtol_gym.tables import fmt, fmt_interval, update_readme
 
 #: Reset seeds of the benchmark episodes start here: disjoint from the training seeds (0..4, whose vectorised
-#: training envs reset rows with seed + row), from train.py's own evaluation (10000..) and from robustness (20000..).
+#: training envs reset rows with seed + row), from train.py's own evaluation (10000..) and from the snapshot
+#: selection's held-out episodes (20000..). The robustness benchmark uses the same seeds.
 BENCHMARK_SEED = 50_000
 #: The per-seed scores summarised across training seeds: (aggregate key, label, higher is better, percent).
 SEED_METRICS = (
@@ -63,13 +64,15 @@ def seed_score(aggregate_: dict[str, Any], key: str) -> float:
 def run(env_ids: list[str], episodes: int, seed: int, agents_dir: Path = AGENTS_DIR) -> list[dict[str, Any]]:
     """Evaluate every policy (every training seed of every agent) of every env on seeds ``seed ..``.
 
-    Returns one record per (env, policy, training seed): the baseline has ``training_seed`` ``None``.
+    Returns one record per (env, policy, training seed): the classical controllers (the report's ``baseline``
+    and its ``rival``) have ``training_seed`` ``None``. An agent runs on the nominal env with its run's other
+    ``env_kwargs`` (:meth:`rwvtol_gym.policies.Entry.env_kwargs`).
     """
     seeds = list(range(seed, seed + episodes))
     results = []
     for env_id in env_ids:
         for entry in policies_for(env_id, agents_dir):
-            metrics, traces = evaluate(entry.policy, env_id, seeds, return_traces=True)
+            metrics, traces = evaluate(entry.policy, env_id, seeds, env_kwargs=entry.env_kwargs(), return_traces=True)
             results.append(
                 {
                     "env_id": env_id,
@@ -125,8 +128,9 @@ def table(results: list[dict[str, Any]], episodes: int, seed: int) -> str:
         f"strict success: the same below {STRICT_POSITION} m and {STRICT_ATTITUDE} rad. Agents: each training "
         "seed is scored on the same episodes (its success rates, and the median over episodes of its final and RMS "
         "position errors); the cell is the interquartile mean over training seeds with its 95 % stratified-"
-        "bootstrap confidence interval (rliable), and the worst seed is named with its values. The baseline "
-        "(one controller, no training seed) shows its rates and median errors over the episodes. Errors in m.",
+        "bootstrap confidence interval (rliable), and the worst seed is named with its values. The classical "
+        "controllers (no training seed: `baseline` = the report's, `rival` = the fair rival with integral action "
+        "of `baselines/rivals/`) show their rates and median errors over the episodes. Errors in m.",
         "",
         "| env | policy | seeds | success | strict success | final pos | RMS pos | crashed | worst seed |",
         "|---|---|---|---|---|---|---|---|---|",
@@ -169,9 +173,10 @@ def plot(results: list[dict[str, Any]], out: Path) -> list[Path]:
     """Error-over-time plots per env (same episode for every policy) and the per-seed spread of final errors.
 
     The spread plot shows, per env, each training seed's median final position error as a dot (one column per
-    algorithm) and the baseline's as a line, so no seed hides behind an average.
+    algorithm) and each classical controller's as a dashed line, so no seed hides behind an average. Every
+    policy has its fixed colour (:func:`rwvtol_gym.plotting.policy_colour`).
     """
-    from rwvtol_gym.plotting import pyplot
+    from rwvtol_gym.plotting import policy_colour, pyplot
 
     plt = pyplot()
     paths = []
@@ -184,9 +189,9 @@ def plot(results: list[dict[str, Any]], out: Path) -> list[Path]:
             if r["training_seed"] not in (None, min(g["training_seed"] for g in rows if g["policy"] == r["policy"])):
                 continue  # one curve per policy: its lowest training seed
             label = r["policy"] if r["training_seed"] is None else f"{r['policy']} (seed {r['training_seed']})"
-            tr = r["trace"]
-            axes[0].semilogy(tr["t"], tr["position_error"], label=label)
-            axes[1].semilogy(tr["t"], tr["attitude_error"], label=label)
+            tr, colour = r["trace"], policy_colour(r["policy"])
+            axes[0].semilogy(tr["t"], tr["position_error"], color=colour, label=label)
+            axes[1].semilogy(tr["t"], tr["attitude_error"], color=colour, label=label)
         axes[0].set_ylabel("‖p − p_d‖ [m]")
         axes[1].set_ylabel("attitude error [rad]")
         for ax in axes:
@@ -204,10 +209,10 @@ def plot(results: list[dict[str, Any]], out: Path) -> list[Path]:
         for r in rows:
             value = seed_score(r["aggregate"], "final_position_error")
             if r["training_seed"] is None:
-                ax.axhline(value, color="k", linestyle="--", linewidth=1, label="baseline")
+                ax.axhline(value, color=policy_colour(r["policy"]), linestyle="--", linewidth=1, label=r["policy"])
             else:
                 x = agents.index(r["policy"])
-                ax.plot(x, value, "o", color=f"C{x}", alpha=0.8)
+                ax.plot(x, value, "o", color=policy_colour(r["policy"]), alpha=0.8)
                 ax.annotate(str(r["training_seed"]), (x, value), xytext=(4, 0), textcoords="offset points", fontsize=6)
         ax.axhline(STRICT_POSITION, color="tab:green", linestyle=":", linewidth=1, label="strict threshold")
         ax.set_xticks(range(len(agents)), agents)
@@ -247,6 +252,7 @@ def main(argv: list[str] | None = None) -> int:
     for env_id in env_ids:
         if env_id not in gym.registry:
             p.error(f"unknown env id {env_id!r}; choose from {list(rwvtol_gym.ENV_IDS)}")
+    single_threaded_torch()
     args.out.mkdir(parents=True, exist_ok=True)
     results = run(env_ids, args.episodes, args.seed, args.agents)
     text = table(results, args.episodes, args.seed)

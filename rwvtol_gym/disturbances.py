@@ -227,7 +227,8 @@ class Disturbances:
 
 _LIGHT_SIGMA, _LIGHT_L = dryden_low_altitude(10.0, 15.0 * 0.514444)
 
-#: The named conditions of the robustness benchmark (``disturbances="wind"`` etc.).
+#: The named conditions of the robustness benchmark (``disturbances="wind"`` etc.); ``all`` (added below) is
+#: every one of them at once.
 CONDITIONS: dict[str, Disturbances] = {
     "nominal": Disturbances(),
     # 3 m/s constant wind from a random horizontal direction.
@@ -237,6 +238,9 @@ CONDITIONS: dict[str, Disturbances] = {
     "gusts": Disturbances(
         wind=(3.0, 0.0, 0.0), wind_random_heading=True, gust_intensity=_LIGHT_SIGMA, gust_length_scale=_LIGHT_L
     ),
+    # Pushes: on average one every 2 s, 5 N (world frame) and 0.1 N·m (body frame) for 0.1 s, random directions
+    # (a Δv of 0.33 m/s on the 1.5 kg hexacopter, 0.06 m/s on the 8.2 kg helicopter).
+    "impulses": Disturbances(impulse_rate=0.5, impulse_force=5.0, impulse_torque=0.1, impulse_duration=0.1),
     # ±20 % on mass, inertias, thrust and drag coefficients and arm length.
     "mismatch": Disturbances(
         mass_range=0.2,
@@ -247,9 +251,21 @@ CONDITIONS: dict[str, Disturbances] = {
     ),  # fmt: skip
     # Sensor noise: 5 cm, 0.1 m/s, 0.02 rad, 0.05 rad/s (1σ).
     "noise": Disturbances(noise_position=0.05, noise_velocity=0.1, noise_attitude=0.02, noise_body_rates=0.05),
+    # Observation delay of 2 control steps (20 ms: a typical estimator and radio-link latency).
+    "delay": Disturbances(observation_delay=2),
     # First-order actuator lag of 50 ms on every command entry.
     "lag": Disturbances(actuator_time_constant=0.05),
 }
+
+CONDITIONS["all"] = dataclasses.replace(
+    CONDITIONS["gusts"],
+    **{
+        f.name: getattr(CONDITIONS[name], f.name)
+        for name in ("impulses", "mismatch", "noise", "delay", "lag")
+        for f in fields(Disturbances)
+        if getattr(CONDITIONS[name], f.name) != f.default
+    },
+)
 
 
 def resolve(disturbances: Disturbances | dict | str | None) -> Disturbances:

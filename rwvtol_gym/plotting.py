@@ -2,10 +2,48 @@
 
 from __future__ import annotations
 
+import zlib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+
+#: One colour per policy label, the same in every panel of every figure (matplotlib's tab10 hues; the
+#: classical controllers in black and grey). Labels not listed get :func:`policy_colour`'s fallback.
+POLICY_COLOURS = {
+    "baseline": "#000000",
+    "rival": "#7f7f7f",
+    "PPO": "#1f77b4",
+    "PPO-DR": "#ff7f0e",
+    "SAC": "#2ca02c",
+    "TQC": "#d62728",
+    "CROSSQ": "#9467bd",
+}
+# Fallback hues for labels outside POLICY_COLOURS (tab20's, minus those already taken above).
+_SPARE_COLOURS = (
+    "#8c564b",
+    "#e377c2",
+    "#bcbd22",
+    "#17becf",
+    "#aec7e8",
+    "#ffbb78",
+    "#98df8a",
+    "#ff9896",
+    "#c5b0d5",
+    "#c49c94",
+    "#f7b6d2",
+)
+
+
+def policy_colour(label: str) -> str:
+    """The colour of a policy label: :data:`POLICY_COLOURS`, else a spare colour chosen by the label's CRC-32.
+
+    The fallback depends on the label alone (not on the order of a figure's policies nor on Python's salted
+    ``hash``), so an unlisted label keeps its colour across panels, figures and runs.
+    """
+    if label in POLICY_COLOURS:
+        return POLICY_COLOURS[label]
+    return _SPARE_COLOURS[zlib.crc32(label.encode()) % len(_SPARE_COLOURS)]
 
 
 def pyplot():

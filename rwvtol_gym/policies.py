@@ -1,4 +1,4 @@
-"""The policies the benchmark tables compare: the report's controller and every shipped agent, by seed.
+"""The policies the benchmark tables compare: the report's controller, its fair rival and every shipped agent.
 
 Shipped agents live in ``agents/<algo>/<env id>/seed-<k>/`` (a run directory of :mod:`rwvtol_gym.training`;
 the experiment runner writes the same layout), so every figure can name the training seeds behind it. This
@@ -14,6 +14,9 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+
+from rwvtol_gym.disturbances import resolve
+from rwvtol_gym.evaluate import policy_env_kwargs
 
 
 def _agents_dir() -> Path:
@@ -31,6 +34,10 @@ def _agents_dir() -> Path:
 #: The agents shipped with the repository (in a checkout) or with the wheel (installed).
 AGENTS_DIR = _agents_dir()
 _SEED_DIR = re.compile(r"^seed-(\d+)$")
+#: Label of the report's controller (:func:`baselines.make_baseline`) in every table and plot.
+REPORT_LABEL = "baseline"
+#: Label of the fair classical rival with integral action (:func:`baselines.make_rival`).
+RIVAL_LABEL = "rival"
 
 
 @dataclass(frozen=True)
@@ -39,10 +46,13 @@ class Entry:
 
     Attributes:
         env_id: The env.
-        label: ``"baseline"`` or the algorithm's directory name in upper case (``"PPO"``, ``"PPO-DR"``).
+        label: ``"baseline"`` (the report's controller), ``"rival"`` (the fair rival with integral action) or
+            the algorithm's directory name in upper case (``"PPO"``, ``"PPO-DR"``).
         policy: Anything with SB3's ``predict``.
         seed: The training seed of an agent; ``None`` for a classical controller.
         run_dir: The agent's run directory; ``None`` for a classical controller.
+        randomised: Whether the agent was trained with randomised physical parameters (its run's
+            ``env_kwargs["disturbances"]`` randomises some); ``False`` for a classical controller.
     """
 
     env_id: str
@@ -50,6 +60,24 @@ class Entry:
     policy: Any
     seed: int | None = None
     run_dir: Path | None = None
+    randomised: bool = False
+
+    @property
+    def classical(self) -> bool:
+        """Whether the policy is a classical controller (no training seed)."""
+        return self.seed is None
+
+    def env_kwargs(self, disturbances: Any = None) -> dict[str, Any]:
+        """The env keyword arguments to score the policy under ``disturbances`` (a condition name or options).
+
+        An agent keeps its run's other ``env_kwargs`` (observation options such as ``integral_observation``
+        change what it sees); its training disturbances are replaced by the condition's. A classical
+        controller gets the condition alone.
+        """
+        kwargs = {k: v for k, v in policy_env_kwargs(self.policy).items() if k != "disturbances"}
+        if disturbances is not None:
+            kwargs["disturbances"] = disturbances
+        return kwargs
 
 
 def shipped_agents(env_id: str, agents_dir: Path = AGENTS_DIR) -> dict[str, dict[int, Path]]:
@@ -74,21 +102,50 @@ def shipped_agents(env_id: str, agents_dir: Path = AGENTS_DIR) -> dict[str, dict
     return found
 
 
-def policies_for(env_id: str, agents_dir: Path = AGENTS_DIR, first_seed_only: bool = False) -> list[Entry]:
-    """The report's baseline for the env's vehicle, then every shipped agent of every training seed.
+def is_randomised(agent: Any) -> bool:
+    """Whether a loaded agent was trained with randomised physical parameters (from its run ``env_kwargs``)."""
+    return resolve(policy_env_kwargs(agent).get("disturbances")).has_randomisation
+
+
+def policies_for(
+    env_id: str, agents_dir: Path = AGENTS_DIR, seeds_per_agent: int | None = None, rival: bool = True
+) -> list[Entry]:
+    """The report's baseline for the env's vehicle, its fair rival, then the shipped agents by training seed.
 
     Args:
         env_id: A registered ``rwvtol/*`` id.
         agents_dir: Root of the agent directories.
-        first_seed_only: Only the lowest training seed of each algorithm (for expensive sweeps).
+        seeds_per_agent: Only the lowest this many training seeds of each algorithm (for expensive sweeps);
+            ``None``: every seed.
+        rival: Include the fair classical rival (:func:`baselines.make_rival`).
+
+    Raises:
+        ValueError: If ``seeds_per_agent`` is not a positive integer or ``None``.
     """
-    from baselines import make_baseline  # top of the stack: see the module docstring
+    from baselines import make_baseline, make_rival  # top of the stack: see the module docstring
     from rwvtol_gym.training import load_agent
 
-    entries = [Entry(env_id, "baseline", make_baseline(gym.make(env_id)))]
+    if seeds_per_agent is not None and (isinstance(seeds_per_agent, bool) or seeds_per_agent < 1):
+        raise ValueError(f"seeds_per_agent must be a positive integer or None, got {seeds_per_agent!r}")
+    entries = [Entry(env_id, REPORT_LABEL, make_baseline(gym.make(env_id)))]
+    if rival:
+        entries.append(Entry(env_id, RIVAL_LABEL, make_rival(gym.make(env_id))))
     for label, runs in shipped_agents(env_id, agents_dir).items():
-        for seed, run in runs.items():
-            entries.append(Entry(env_id, label, load_agent(run), seed, run))
-            if first_seed_only:
-                break
+        for seed, run in list(runs.items())[:seeds_per_agent]:
+            agent = load_agent(run)
+            entries.append(Entry(env_id, label, agent, seed, run, randomised=is_randomised(agent)))
     return entries
+
+
+def single_threaded_torch() -> None:
+    """Run torch on one thread (when it is installed): the fastest for the harness's small batches.
+
+    The agents' MLPs see at most a few dozen rows per step; torch's worker threads then spin against each
+    other and against any other load on the machine (measured on 2 busy cores: 36 s for one 20-episode
+    cell of TiltQuad-Track PPO on torch's default 2 threads, 1.2 s on one).
+    """
+    try:
+        import torch
+    except ImportError:  # no agents without torch: nothing to tune
+        return
+    torch.set_num_threads(1)

@@ -79,6 +79,9 @@ def summarize(
     x = _checked(values)
     if len(seeds) != x.size:
         raise ValueError(f"seeds must name one training seed per value: {len(seeds)} seeds, {x.size} values")
+    if x.size == 1:  # every resample of one seed is that seed: skip the (slow) bootstrap, same result
+        value = float(x[0])
+        return SeedSummary(value, value, value, (value,), (int(seeds[0]),), int(seeds[0]))
     # rliable's layout: (runs, tasks); one task here, the runs are the training seeds.
     # rliable's StratifiedBootstrap draws its resamples from NumPy's global RNG (its random_state argument
     # does not reach them), so seed that for reproducible intervals and restore it: no side effect.

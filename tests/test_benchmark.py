@@ -62,10 +62,13 @@ def test_benchmark_command_on_one_env(tmp_path):
     assert benchmark.main(["--env", env_id, "--episodes", "2", "--out", str(out), "--agents", str(agents)]) == 0
     text = (out / "benchmark.md").read_text()
     assert "| Hexacopter-Hover-v1 | baseline |" in text and "| Hexacopter-Hover-v1 | PPO | 2 |" in text
+    assert "| Hexacopter-Hover-v1 | rival | – |" in text  # the fair rival beside the report's controller
     assert "[" in text.split("| PPO | 2 |")[1].splitlines()[0]  # two seeds: intervals
 
     record = json.loads((out / "benchmark.json").read_text())
-    assert [r["training_seed"] for r in record["results"]] == [None, 0, 1]
+    assert [(r["policy"], r["training_seed"]) for r in record["results"]] == [
+        ("baseline", None), ("rival", None), ("PPO", 0), ("PPO", 1)
+    ]  # fmt: skip
     assert record["results"][0]["seeds"] == [benchmark.BENCHMARK_SEED, benchmark.BENCHMARK_SEED + 1]
     assert (out / "benchmark_seeds.png").is_file()
 

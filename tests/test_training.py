@@ -153,7 +153,9 @@ def test_select_best_ships_the_best_held_out_snapshot(tmp_path):
         for row in evaluations
     }
     assert max(scores) == record["trained_timesteps"] == trained_timesteps(out) >= 1024
-    assert scores[record["selected_timesteps"]] == max(scores.values())
+    # a row is logged at the end of the rollout in which its evaluation ran
+    selected_row = min(step for step in scores if step >= record["selected_timesteps"])
+    assert scores[selected_row] == max(scores.values())
     assert record["score"]["seeds"] == [SELECTION_SEED, SELECTION_SEED + 1]
     agent = load_agent(out)
     assert agent.model.num_timesteps == record["selected_timesteps"]

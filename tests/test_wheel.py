@@ -104,4 +104,4 @@ def test_the_installed_wheel_runs_the_quick_start_and_benchmarks_a_shipped_agent
     assert proc.returncode == 0, proc.stderr[-3000:]
     report = json.loads(proc.stdout.strip().splitlines()[-1])
     assert report["runs"] == {"PPO": [str(site.resolve() / "rwvtol_gym" / "agents" / RUN)]}
-    assert report["policies"] == [["baseline", None, 1], ["PPO", 0, 1]]
+    assert report["policies"] == [["baseline", None, 1], ["rival", None, 1], ["PPO", 0, 1]]
