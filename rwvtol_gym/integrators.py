@@ -107,8 +107,9 @@ def integrate(
 # object), so the loops are inlined (``inline="always"``) into each vehicle's own cached wrappers, which name
 # the kernels as globals; a ``prange`` loop must live in such a wrapper too.
 #
-# numba caches by source file: after editing this file (or rwvtol_gym/vehicles/_compiled.py), touch the
-# vehicle modules or delete their ``__pycache__/*.nbi``, or their cached wrappers keep the old code.
+# numba caches by source file (keyed on that file's contents): after editing this file (or
+# rwvtol_gym/vehicles/_compiled.py), delete the vehicle modules' ``__pycache__/*.nbi`` (and those of
+# rwvtol_gym/envs/core.py, whose fused step embeds the vehicle kernels), or their cached wrappers keep the old code.
 # tests/test_compiled.py compares the compiled path with the same source run interpreted (NUMBA_DISABLE_JIT),
 # which catches a stale cache.
 
@@ -184,6 +185,32 @@ def rk4_row(derivative_row, project_row, x, u, e, has_external, pvec, dt, n_step
         else:
             diverged = True
         project_row(x)
+    return diverged
+
+
+#: Scratch rows of :func:`control_row`: those of :func:`rk4_row`, then the input row and an (unread) wrench row.
+CONTROL_WORK_ROWS = RK4_WORK_ROWS + 2
+
+
+@njit(inline="always", error_model="numpy")
+def control_row(derivative_row, project_row, inputs_row, kinematics_row, x, command, pvec, dt, n_steps, work, kin):
+    """One control period of one row in place: inputs of the held command, ``n_steps`` RK4 steps, kinematics.
+
+    The env's per-step kernel calls this once per row, so mapping the command, integrating and reading the
+    kinematics back cost no calls from Python. ``inputs_row(command, pvec, out)`` is the vehicle's
+    ``command_to_inputs`` and ``kinematics_row(x, out)`` its ``kinematics`` for one row.
+
+    Args:
+        work: Scratch, shape ``(CONTROL_WORK_ROWS, w)`` with ``w`` at least the state and input sizes.
+        kin: The row's kinematics ``(18,)``, written after the step.
+
+    Returns:
+        Whether a step diverged (see :func:`rk4_row`).
+    """
+    u = work[RK4_WORK_ROWS]
+    inputs_row(command, pvec, u)
+    diverged = rk4_row(derivative_row, project_row, x, u, work[RK4_WORK_ROWS + 1], False, pvec, dt, n_steps, work)
+    kinematics_row(x, kin)
     return diverged
 
 

@@ -1,9 +1,11 @@
 """The batched simulation core shared by the single env and the VectorEnv.
 
 :class:`RotorcraftSim` steps N vehicles of one kind on one task in lock-step: action map, RK4 sub-steps,
-observation, reward and termination, over the batch. The RK4 sub-steps are the vehicle module's compiled
-``integrate_rows``; observation, errors, reward and termination are one compiled pass over the rows
-(:func:`_step_rows`), so a step costs a few calls whatever N is. The Gymnasium classes in
+observation, reward and termination, over the batch. A nominal step (no disturbances) is ONE compiled call
+(:func:`_control_steps`): per row, the action clip and map, the vehicle's RK4 sub-steps (its ``_control_row``),
+the observation, reward and termination; with disturbances the RK4 sub-steps are the vehicle module's
+``integrate_rows`` and the rest is one compiled pass over the rows (:func:`_step_rows`). Both run the same
+per-row kernels, so a step costs one or a few calls whatever N is. The Gymnasium classes in
 :mod:`rwvtol_gym.envs.rotorcraft_env` and :mod:`rwvtol_gym.envs.vector` are thin shells around it, so a single
 env is exactly a batch of one.
 """
@@ -16,11 +18,17 @@ from types import ModuleType
 from typing import Any
 
 import numpy as np
+from numba import njit, prange
 
-from rwvtol_gym import spatial
+from rwvtol_gym import integrators, spatial
 from rwvtol_gym.disturbances import DisturbanceProcess, Disturbances
-from rwvtol_gym.integrators import row_kernel, row_loop
+from rwvtol_gym.integrators import CONTROL_WORK_ROWS, row_kernel, row_loop
 from rwvtol_gym.tasks import Reference, Setpoint, Trajectory
+from rwvtol_gym.vehicles import helicopter, hexacopter, tiltquad
+from rwvtol_gym.vehicles._compiled import KINEMATICS_SIZE
+from rwvtol_gym.vehicles.helicopter import _control_row as _helicopter_control_row
+from rwvtol_gym.vehicles.hexacopter import _control_row as _hexacopter_control_row
+from rwvtol_gym.vehicles.tiltquad import _control_row as _tiltquad_control_row
 
 #: Bound of each axis of the optional position-error integral (m·s): anti-wind-up, and the Box's half-width.
 INTEGRAL_LIMIT = 2.0
@@ -272,6 +280,30 @@ def _base_blocks(limits: Limits) -> tuple[list[tuple[str, int, float]], list[tup
     ]
 
 
+def _state_entries(spec: VehicleSpec, params: Any, size: int) -> np.ndarray | None:
+    """Indices ``k`` with ``extras(state) == state[..., k]`` for the spec's extra blocks, or ``None``.
+
+    The fused step gathers the extra observation blocks from the state inside the compiled call; that is
+    exact only for blocks that ARE state entries (the rotor speeds, the tilt angles). Two probe states of
+    distinct entries, one positive and one negative, find each block entry's index and confirm it (a block
+    that computes from the state, say ``abs`` or a sum, fails the second probe); a block that is not a
+    gather of the state keeps the general path, which calls the block's function.
+    """
+    probes = np.stack([np.arange(1.0, size + 1.0), -1.7 * np.arange(2.0, size + 2.0)])
+    try:
+        blocks = [np.asarray(fn(probes, params), dtype=np.float64) for fn, _ in spec.extras.values()]
+    except Exception:  # noqa: BLE001 - any failure on a probe state means "not a gather": take the general path
+        return None
+    if not blocks:
+        return np.zeros(0, dtype=np.int64)
+    values = np.concatenate(blocks, axis=-1)
+    where = {float(v): k for k, v in enumerate(probes[0])}
+    if values.shape != (2, values.shape[-1]) or not all(float(v) in where for v in values[0]):
+        return None
+    index = np.array([where[float(v)] for v in values[0]], dtype=np.int64)
+    return index if np.array_equal(values[1], probes[1, index]) else None
+
+
 class RotorcraftSim:
     """N vehicles of one kind on one task, stepped together.
 
@@ -384,12 +416,25 @@ class RotorcraftSim:
         )  # fmt: skip
         self._no_extras = np.zeros((n, 0))
         self._ref_cache: np.ndarray | None = None
+        self._level = spatial.euler_zyx_to_rot(np.zeros(3))  # the setpoint rotation of zero Euler offsets
         # Disturbances: None keeps the nominal code path untouched (bit for bit).
         self.disturbances = disturbances if disturbances is not None and disturbances.active else None
         self.dist: DisturbanceProcess | None = None
         if self.disturbances is not None:
             trim_command = self.action_to_command(self.trim_action)
             self.dist = DisturbanceProcess(self.disturbances, spec.name, params, n, self.control_dt, trim_command)
+        # The fused nominal step (one compiled call per env step, see _control_steps): for a vehicle with such a
+        # kernel, without disturbances, and with extra observation blocks that are entries of the state.
+        self._extras_index = _state_entries(spec, params, probe.shape[-1])
+        self.fused = self.vehicle.__name__ in _CONTROL_STEPS and self.dist is None and self._extras_index is not None
+        if self.fused:
+            # The kernels are looked up by name at each step, not kept here: a pickled env (SubprocVecEnv) would
+            # carry the numba dispatchers otherwise.
+            self._kernel_key = self.vehicle.__name__
+            self._action_map = np.stack([self._command_mid, self._command_scale, self.trim_action])
+            self._pvec = self.vehicle.params_vector(params)
+            self._work_width = max(probe.shape[-1], self.vehicle.INPUT_SIZE, self.action_size, KINEMATICS_SIZE)
+            self._obs_base_size = self._obs_high64.shape[0]
 
     @property
     def vehicle(self) -> ModuleType:
@@ -450,11 +495,14 @@ class RotorcraftSim:
         pinned = self.check_reset_options(options)  # before any draw: a rejected reset leaves no trace
         v = self.vehicle
         nom, rng_ = self.task.nominal, self.task.ranges
+        half = np.asarray(self.task.setpoint_euler_range)
+        random_setpoint = bool(np.any(half > 0))
+        base = np.eye(3) if self.task.setpoint_rotation is None else self.task.setpoint_rotation
+        ref0 = self.task.trajectory(np.zeros(1))
         for row, rng in zip(rows, rngs, strict=True):
-            half = np.asarray(self.task.setpoint_euler_range)
-            euler_d = rng.uniform(-half, half) if np.any(half > 0) else np.zeros(3)
-            base = np.eye(3) if self.task.setpoint_rotation is None else self.task.setpoint_rotation
-            self.setpoint_rotation[row] = base @ spatial.euler_zyx_to_rot(euler_d)
+            # A fixed setpoint's R(0, 0, 0) is the same matrix every episode: computed once (self._level).
+            euler_rotation = spatial.euler_zyx_to_rot(rng.uniform(-half, half)) if random_setpoint else self._level
+            self.setpoint_rotation[row] = base @ euler_rotation
             if isinstance(pinned, str):
                 offsets = [np.zeros(3)] * 4
             elif pinned is not None:
@@ -464,7 +512,6 @@ class RotorcraftSim:
                 scale = self._initial_state_scale
                 offsets = [rng.uniform(-scale * np.asarray(w), scale * np.asarray(w)) for w in
                            (rng_.position, rng_.velocity, rng_.euler, rng_.body_rates)]  # fmt: skip
-            ref0 = self.task.trajectory(np.zeros(1))
             p = np.asarray(nom.position) + offsets[0]
             if self.task.name == "Hover":
                 p = p + ref0.position[0]
@@ -475,7 +522,9 @@ class RotorcraftSim:
         self.steps[rows] = 0
         self.prev_action[rows] = self.trim_action
         self.position_error_integral[rows] = 0.0
-        self._ref_cache = None  # new setpoint attitudes
+        if self._ref_cache is not None and self.task.name == "Hover":
+            # New setpoint attitudes: of the cached rows (p_d, 0, 0, 0, R_d, 0) only the reset rows' R_d change.
+            self._ref_cache[rows, 12:21] = self.setpoint_rotation[rows].reshape(-1, 9)
         if self.dist is not None:
             # Drawn after the initial state, so the initial states are those of the nominal env.
             rows = np.asarray(rows, dtype=np.int64)
@@ -533,6 +582,68 @@ class RotorcraftSim:
         action = np.asarray(action, dtype=float)
         if action.shape != (self.num_envs, self.action_size):
             raise ValueError(f"action must have shape {(self.num_envs, self.action_size)}, got {action.shape}")
+        if not action.flags.c_contiguous:
+            action = np.ascontiguousarray(action)
+        if self.fused:
+            obs, out, reason = self.advance(action)
+            info = dict(zip(_INFO_KEYS, out[1:], strict=True))
+            info["termination_reason"] = reason
+        else:
+            obs, out, reason, info = self._step_general(action, frozen)
+        if self.integral_observation:
+            # Integrate the position error the policy observes (noisy and delayed where the sensors are), as a
+            # flight computer would, clipped against wind-up; rows whose step the caller discards keep theirs.
+            live_rows = slice(None) if frozen is None else ~np.asarray(frozen, dtype=bool)
+            observed = obs[live_rows, self.observation_layout["position_error"]]
+            self.position_error_integral[live_rows] = np.clip(
+                self.position_error_integral[live_rows] + observed * self.control_dt, -INTEGRAL_LIMIT, INTEGRAL_LIMIT
+            )
+            obs = self._with_integral(obs)
+        return obs, out[0], reason >= 0, info
+
+    def advance(
+        self, action: np.ndarray, out: np.ndarray | None = None, reason: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The nominal step of every row as raw arrays, in one compiled call (only where :attr:`fused`).
+
+        The single env calls this directly: it validates the action's type and shape itself and reuses its
+        own ``out`` and ``reason`` buffers, so the step allocates nothing but the observation.
+
+        Args:
+            action: Actions ``(N, action_size)``, a C-contiguous float32 or float64 array; must be finite
+                (clipped to [-1, 1]).
+            out: Optional ``(9, N)`` float64 buffer for ``out`` (a new array by default).
+            reason: Optional ``(N,)`` int64 buffer for ``reason`` (a new array by default).
+
+        Returns:
+            ``(obs, out, reason)``: float32 observations ``(N, obs_size)`` without the integral block;
+            ``out`` ``(9, N)``, the reward and then the ``info`` terms in ``_INFO_KEYS`` order; the termination
+            reason per row (an index into :data:`TERMINATION_REASONS`, −1 when not terminated).
+
+        Raises:
+            ValueError: If an action is not finite (then nothing has changed).
+        """
+        n = self.num_envs
+        ref = self._ref_cache
+        if ref is None:  # the reference at the new time, (steps + 1)·control_dt, as self.t after the step
+            ref = self._reference_rows(t=(self.steps + 1) * self.control_dt)
+        obs = np.empty((n, self._obs_base_size), dtype=np.float32)
+        if out is None:
+            out = np.empty((9, n))
+        if reason is None:
+            reason = np.empty(n, dtype=np.int64)
+        threads = integrators.PARALLEL_MIN_ROWS
+        kernel = _CONTROL_STEPS[self._kernel_key][1 if threads is not None and n >= threads else 0]
+        if not kernel(self.state, action, self.prev_action, self.steps, self._action_map, self._pvec, self.physics_dt,
+                      self.substeps, self._extras_index, ref, self._obs_high64, self._constants, obs, out, reason,
+                      self._diverged, self._work_width):  # fmt: skip
+            raise ValueError("action must be finite (got NaN or inf)")
+        return obs, out, reason
+
+    def _step_general(
+        self, action: np.ndarray, frozen: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """The step of :meth:`step` with disturbances (or extras that are not state entries), before the integral."""
         action, command, finite = _clip_actions(action, self._command_mid, self._command_scale)
         if not finite:
             raise ValueError("action must be finite (got NaN or inf)")
@@ -571,16 +682,7 @@ class RotorcraftSim:
                 noisy = _observe_rows(kin, self._extras(), self._reference_rows(), self._obs_high64)
                 dist.push_observation(noisy, rows, reset=False)
                 obs = dist.obs_out.copy()
-        if self.integral_observation:
-            # Integrate the position error the policy observes (noisy and delayed where the sensors are), as a
-            # flight computer would, clipped against wind-up; rows whose step the caller discards keep theirs.
-            live_rows = slice(None) if frozen is None else ~np.asarray(frozen, dtype=bool)
-            observed = obs[live_rows, self.observation_layout["position_error"]]
-            self.position_error_integral[live_rows] = np.clip(
-                self.position_error_integral[live_rows] + observed * self.control_dt, -INTEGRAL_LIMIT, INTEGRAL_LIMIT
-            )
-            obs = self._with_integral(obs)
-        return obs, out[0], reason >= 0, info
+        return obs, out, reason, info
 
     def _with_integral(self, obs: np.ndarray) -> np.ndarray:
         """``obs`` with the integral block appended, when the option is on."""
@@ -628,16 +730,17 @@ class RotorcraftSim:
         blocks = [fn(self.state, self.params) for fn, _ in self.spec.extras.values()]
         return np.ascontiguousarray(blocks[0] if len(blocks) == 1 else np.concatenate(blocks, axis=-1))
 
-    def _reference_rows(self, ref: Reference | None = None) -> np.ndarray:
+    def _reference_rows(self, ref: Reference | None = None, t: np.ndarray | None = None) -> np.ndarray:
         """The reference of every row packed as the observation's tail: ``(N, 33)`` = p, v, a, j, R, ω.
 
-        A :class:`~rwvtol_gym.tasks.Setpoint` does not change with time, so its rows are kept until the next
+        ``ref`` given is packed as is; otherwise the reference at ``t`` (default :attr:`t`). A
+        :class:`~rwvtol_gym.tasks.Setpoint` does not change with time, so its rows are kept until the next
         :meth:`reset_rows` (which draws new setpoint attitudes).
         """
         if ref is None:
             if self._ref_cache is not None:
                 return self._ref_cache
-            ref = self.reference(self.t)
+            ref = self.reference(self.t if t is None else t)
             constant = isinstance(self.task.trajectory, Setpoint)
         else:
             constant = False
@@ -696,8 +799,34 @@ _INFO_KEYS = (
     "reward_tracking", "reward_effort", "reward_smoothness", "reward_termination",
     "position_error", "attitude_error", "velocity_error", "rate_error",
 )  # fmt: skip
+
+
+def info_terms(values: list[float]) -> dict[str, float]:
+    """The ``info`` terms of one row from its ``out`` column after the reward (``_INFO_KEYS`` order).
+
+    A dict display, not ``dict(zip(_INFO_KEYS, values))``: the single env builds one per step, and this is half
+    the cost (a test checks the keys against ``_INFO_KEYS``).
+    """
+    tracking, effort, smoothness, termination, e_p, e_att, e_v, e_w = values
+    return {
+        "reward_tracking": tracking, "reward_effort": effort, "reward_smoothness": smoothness,
+        "reward_termination": termination, "position_error": e_p, "attitude_error": e_att, "velocity_error": e_v,
+        "rate_error": e_w,
+    }  # fmt: skip
+
+
 (_W_POS, _W_ATT, _W_VEL, _W_RATES, _W_EFFORT, _W_SMOOTH, _W_TERM, _LIM_POS, _HAS_TILT, _COS_TILT, _LIM_SPEED,
  _LIM_RATES, _W_PRECISION, _PRECISION_SCALE) = range(14)  # fmt: skip
+
+
+@row_kernel
+def _clip_action(a: float) -> float:
+    # As np.clip to [-1, 1]: NaN passes through (the callers reject it).
+    if a < -1.0:
+        return -1.0
+    if a > 1.0:
+        return 1.0
+    return a
 
 
 @row_loop
@@ -712,10 +841,7 @@ def _clip_actions(action: np.ndarray, mid: np.ndarray, scale: np.ndarray) -> tup
             a = action[i, j]
             if not math.isfinite(a):
                 finite = False
-            if a < -1.0:  # as np.clip: NaN passes through
-                a = -1.0
-            elif a > 1.0:
-                a = 1.0
+            a = _clip_action(a)
             clipped[i, j] = a
             command[i, j] = mid[j] + scale[j] * a
     return clipped, command, finite
@@ -808,9 +934,66 @@ def _errors_rows(kin: np.ndarray, ref: np.ndarray) -> np.ndarray:
     return out
 
 
+@row_kernel
+def _step_row(kin, extra, ref, state, diverged, action, prev_action, trim, high, c, obs, out, i):
+    """Observation, reward terms, errors and termination reason of ROW ``i`` after its step.
+
+    ``kin``, ``extra``, ``ref``, ``state``, ``action`` (clipped) and ``prev_action`` are the row's; ``obs`` is its
+    float32 observation row; ``out[:, i]`` receives the reward, then the terms named by ``_INFO_KEYS``.
+
+    Returns:
+        The index of the first failing check in ``TERMINATION_REASONS`` order, or −1.
+    """
+    _observation_row(kin, extra, ref, high, obs)
+    e_p, e_att, e_v, e_w = _tracking_errors(kin, ref)
+    finite = not diverged
+    for j in range(state.shape[0]):
+        if not math.isfinite(state[j]):
+            finite = False
+    # The checks of TERMINATION_REASONS, in order; NaN comparisons fail the "within" tests.
+    if not finite:
+        r = 0
+    elif not e_p <= c[_LIM_POS]:
+        r = 1
+    elif c[_HAS_TILT] != 0.0 and kin[14] < c[_COS_TILT]:  # cos(tilt) = R[2, 2]
+        r = 2
+    elif not _norm3(kin[3], kin[4], kin[5]) <= c[_LIM_SPEED]:
+        r = 3
+    elif not _norm3(kin[15], kin[16], kin[17]) <= c[_LIM_RATES]:
+        r = 4
+    else:
+        r = -1
+    terminated = r >= 0
+    if not finite:  # a non-finite row's errors are reported (and costed) as 0
+        e_p = e_att = e_v = e_w = 0.0
+    cost = c[_W_POS] * e_p + c[_W_ATT] * e_att + c[_W_VEL] * e_v + c[_W_RATES] * e_w
+    n_act = action.shape[0]
+    effort = 0.0
+    smooth = 0.0
+    for j in range(n_act):
+        d = action[j] - trim[j]
+        effort += d * d
+        d = action[j] - prev_action[j]
+        smooth += d * d
+    if terminated:
+        tracking = 0.0
+    elif c[_W_PRECISION] == 0.0:  # the wide kernel alone (v0's reward, bit for bit)
+        tracking = math.exp(-cost)
+    else:
+        beta = c[_W_PRECISION]
+        tracking = (1.0 - beta) * math.exp(-cost) + beta * math.exp(-c[_PRECISION_SCALE] * cost)
+    r_effort = -c[_W_EFFORT] * (effort / n_act)
+    r_smooth = -c[_W_SMOOTH] * (smooth / n_act)
+    r_term = -c[_W_TERM] if terminated else 0.0
+    out[0, i] = tracking + r_effort + r_smooth + r_term
+    out[1, i], out[2, i], out[3, i], out[4, i] = tracking, r_effort, r_smooth, r_term
+    out[5, i], out[6, i], out[7, i], out[8, i] = e_p, e_att, e_v, e_w
+    return r
+
+
 @row_loop
 def _step_rows(kin, extras, ref, state, diverged, action, prev_action, trim, high, c):
-    """Observation, reward terms, errors and termination reason of every row after a step.
+    """:func:`_step_row` of every row after a step (the disturbed path; the nominal one is :func:`_control_steps`).
 
     Returns:
         ``(obs, out, reason)``: float32 observations; ``out`` (9, N) = reward, then the rows named by
@@ -820,51 +1003,146 @@ def _step_rows(kin, extras, ref, state, diverged, action, prev_action, trim, hig
     obs = np.empty((n_rows, high.shape[0]), dtype=np.float32)
     out = np.empty((9, n_rows))
     reason = np.empty(n_rows, dtype=np.int64)
-    n_act = action.shape[1]
     for i in range(n_rows):
-        k = kin[i]
-        _observation_row(k, extras[i], ref[i], high, obs[i])
-        e_p, e_att, e_v, e_w = _tracking_errors(k, ref[i])
-        finite = not diverged[i]
-        for j in range(state.shape[1]):
-            if not math.isfinite(state[i, j]):
-                finite = False
-        # The checks of TERMINATION_REASONS, in order; NaN comparisons fail the "within" tests.
-        if not finite:
-            r = 0
-        elif not e_p <= c[_LIM_POS]:
-            r = 1
-        elif c[_HAS_TILT] != 0.0 and k[14] < c[_COS_TILT]:  # cos(tilt) = R[2, 2]
-            r = 2
-        elif not _norm3(k[3], k[4], k[5]) <= c[_LIM_SPEED]:
-            r = 3
-        elif not _norm3(k[15], k[16], k[17]) <= c[_LIM_RATES]:
-            r = 4
-        else:
-            r = -1
-        reason[i] = r
-        terminated = r >= 0
-        if not finite:  # a non-finite row's errors are reported (and costed) as 0
-            e_p = e_att = e_v = e_w = 0.0
-        cost = c[_W_POS] * e_p + c[_W_ATT] * e_att + c[_W_VEL] * e_v + c[_W_RATES] * e_w
-        effort = 0.0
-        smooth = 0.0
-        for j in range(n_act):
-            d = action[i, j] - trim[j]
-            effort += d * d
-            d = action[i, j] - prev_action[i, j]
-            smooth += d * d
-        if terminated:
-            tracking = 0.0
-        elif c[_W_PRECISION] == 0.0:  # the wide kernel alone (v0's reward, bit for bit)
-            tracking = math.exp(-cost)
-        else:
-            beta = c[_W_PRECISION]
-            tracking = (1.0 - beta) * math.exp(-cost) + beta * math.exp(-c[_PRECISION_SCALE] * cost)
-        r_effort = -c[_W_EFFORT] * (effort / n_act)
-        r_smooth = -c[_W_SMOOTH] * (smooth / n_act)
-        r_term = -c[_W_TERM] if terminated else 0.0
-        out[0, i] = tracking + r_effort + r_smooth + r_term
-        out[1, i], out[2, i], out[3, i], out[4, i] = tracking, r_effort, r_smooth, r_term
-        out[5, i], out[6, i], out[7, i], out[8, i] = e_p, e_att, e_v, e_w
+        reason[i] = _step_row(kin[i], extras[i], ref[i], state[i], diverged[i], action[i], prev_action[i], trim, high,
+                              c, obs[i], out, i)  # fmt: skip
     return obs, out, reason
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The fused nominal step: one compiled call per env step for the whole batch. Per row: clip and map the action,
+# the vehicle's control period (command -> inputs -> RK4 sub-steps -> kinematics, its ``_control_row``), the extra
+# observation blocks gathered from the state, then :func:`_step_row`. The vehicle's kernel is a function argument
+# of the inlined loops below, so each vehicle has its own cached wrappers naming it as a global (see the note in
+# rwvtol_gym/integrators.py). numba caches by source file (its contents): after editing a vehicle kernel, delete
+# this file's cached index (rwvtol_gym/envs/__pycache__/core.*.nbi) too, or its wrappers keep the old kernel;
+# tests/test_compiled.py and tests/test_fused_step.py catch a stale cache that changes the numbers.
+
+#: Scratch rows per vehicle row of :func:`_control_step_row`: the control period's, then the clipped action,
+#: the command, the kinematics and the extra observation blocks.
+_STEP_WORK_ROWS = CONTROL_WORK_ROWS + 4
+
+
+@njit(inline="always", error_model="numpy")
+def _actions_finite(action):
+    for i in range(action.shape[0]):
+        for j in range(action.shape[1]):
+            if not math.isfinite(action[i, j]):
+                return False
+    return True
+
+
+@njit(inline="always", error_model="numpy")
+def _control_step_row(control_row, i, state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index,
+                      ref, high, c, obs, out, reason, diverged, work):  # fmt: skip
+    """One env step of row ``i`` in place (state, previous action, step count, divergence flag)."""
+    n_act = action.shape[1]
+    a = work[CONTROL_WORK_ROWS, :n_act]
+    command = work[CONTROL_WORK_ROWS + 1]
+    kin = work[CONTROL_WORK_ROWS + 2]
+    extra = work[CONTROL_WORK_ROWS + 3, : extras_index.shape[0]]
+    for j in range(n_act):
+        v = _clip_action(action[i, j])
+        a[j] = v
+        command[j] = amap[0, j] + amap[1, j] * v  # mid + scale·a, as _clip_actions
+    x = state[i]
+    d = control_row(x, command, pvec, dt, n_steps, work, kin)
+    diverged[i] = d
+    for j in range(extras_index.shape[0]):
+        extra[j] = x[extras_index[j]]
+    reason[i] = _step_row(kin, extra, ref[i], x, d, a, prev_action[i], amap[2], high, c, obs[i], out, i)
+    for j in range(n_act):
+        prev_action[i, j] = a[j]
+    steps[i] += 1
+
+
+@njit(inline="always", error_model="numpy")
+def _control_steps(control_row, state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref, high,
+                   c, obs, out, reason, diverged, width):  # fmt: skip
+    """Every row's env step, serially; ``False`` (and nothing changed) if an action is not finite.
+
+    Args:
+        state: ``(N, n)``, advanced in place; ``prev_action`` ``(N, k)``, ``steps`` ``(N,)`` and ``diverged``
+            ``(N,)`` updated in place.
+        action: ``(N, k)`` actions (float32 or float64), clipped to [-1, 1] here.
+        amap: ``(3, k)``: the command's mid-points, half-widths and the trim action.
+        pvec: The vehicle's parameter vector; ``dt``, ``n_steps``: the RK4 sub-steps.
+        extras_index: State entries that form the extra observation blocks.
+        ref: ``(N, 33)`` packed reference at the new time; ``high``, ``c``: as :func:`_step_row`.
+        obs, out, reason: Outputs ``(N, obs)`` float32, ``(9, N)``, ``(N,)`` (see :func:`_step_rows`).
+        width: Scratch width, at least the state, input, action and kinematics sizes.
+    """
+    if not _actions_finite(action):
+        return False
+    work = np.empty((_STEP_WORK_ROWS, width))
+    for i in range(state.shape[0]):
+        _control_step_row(control_row, i, state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index,
+                          ref, high, c, obs, out, reason, diverged, work)  # fmt: skip
+    return True
+
+
+@row_loop
+def _control_steps_helicopter(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref, high, c,
+                              obs, out, reason, diverged, width):  # fmt: skip
+    return _control_steps(_helicopter_control_row, state, action, prev_action, steps, amap, pvec, dt, n_steps,
+                          extras_index, ref, high, c, obs, out, reason, diverged, width)  # fmt: skip
+
+
+@row_loop
+def _control_steps_hexacopter(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref, high, c,
+                              obs, out, reason, diverged, width):  # fmt: skip
+    return _control_steps(_hexacopter_control_row, state, action, prev_action, steps, amap, pvec, dt, n_steps,
+                          extras_index, ref, high, c, obs, out, reason, diverged, width)  # fmt: skip
+
+
+@row_loop
+def _control_steps_tiltquad(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref, high, c,
+                            obs, out, reason, diverged, width):  # fmt: skip
+    return _control_steps(_tiltquad_control_row, state, action, prev_action, steps, amap, pvec, dt, n_steps,
+                          extras_index, ref, high, c, obs, out, reason, diverged, width)  # fmt: skip
+
+
+# The prange twins (from integrators.PARALLEL_MIN_ROWS rows): the same row kernel, so each row equals the serial
+# loop's bit for bit. A prange loop cannot be inlined from a generic function, hence the loop in each wrapper.
+@njit(cache=True, parallel=True, error_model="numpy")
+def _control_steps_parallel_helicopter(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref,
+                                       high, c, obs, out, reason, diverged, width):  # fmt: skip
+    if not _actions_finite(action):
+        return False
+    work = np.empty((state.shape[0], _STEP_WORK_ROWS, width))
+    for i in prange(state.shape[0]):
+        _control_step_row(_helicopter_control_row, i, state, action, prev_action, steps, amap, pvec, dt, n_steps,
+                          extras_index, ref, high, c, obs, out, reason, diverged, work[i])  # fmt: skip
+    return True
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _control_steps_parallel_hexacopter(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref,
+                                       high, c, obs, out, reason, diverged, width):  # fmt: skip
+    if not _actions_finite(action):
+        return False
+    work = np.empty((state.shape[0], _STEP_WORK_ROWS, width))
+    for i in prange(state.shape[0]):
+        _control_step_row(_hexacopter_control_row, i, state, action, prev_action, steps, amap, pvec, dt, n_steps,
+                          extras_index, ref, high, c, obs, out, reason, diverged, work[i])  # fmt: skip
+    return True
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _control_steps_parallel_tiltquad(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref,
+                                     high, c, obs, out, reason, diverged, width):  # fmt: skip
+    if not _actions_finite(action):
+        return False
+    work = np.empty((state.shape[0], _STEP_WORK_ROWS, width))
+    for i in prange(state.shape[0]):
+        _control_step_row(_tiltquad_control_row, i, state, action, prev_action, steps, amap, pvec, dt, n_steps,
+                          extras_index, ref, high, c, obs, out, reason, diverged, work[i])  # fmt: skip
+    return True
+
+
+#: The fused step of each vehicle module: (serial, parallel).
+_CONTROL_STEPS = {
+    helicopter.__name__: (_control_steps_helicopter, _control_steps_parallel_helicopter),
+    hexacopter.__name__: (_control_steps_hexacopter, _control_steps_parallel_hexacopter),
+    tiltquad.__name__: (_control_steps_tiltquad, _control_steps_parallel_tiltquad),
+}

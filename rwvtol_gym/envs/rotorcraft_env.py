@@ -9,8 +9,19 @@ import numpy as np
 from gymnasium import spaces
 
 from rwvtol_gym.disturbances import Disturbances, resolve
-from rwvtol_gym.envs.core import TERMINATION_REASONS, RewardWeights, RotorcraftSim, Task, VehicleSpec, check_actions
+from rwvtol_gym.envs.core import (
+    TERMINATION_REASONS,
+    RewardWeights,
+    RotorcraftSim,
+    Task,
+    VehicleSpec,
+    check_actions,
+    info_terms,
+)
 from rwvtol_gym.envs.render import Renderer
+
+#: Action dtypes the single env's step hands to the compiled step as they are (anything else is converted).
+_FLOAT_DTYPES = frozenset((np.dtype(np.float32), np.dtype(np.float64)))
 
 
 def resolve_params(spec: VehicleSpec, params: Any) -> Any:
@@ -64,7 +75,22 @@ def resolve_disturbances(disturbances: Disturbances | dict | str | None) -> Dist
     return resolve(disturbances)
 
 
-class RotorcraftEnv(gym.Env):
+class SimShell:
+    """What the single env and the VectorEnv forward to their :class:`RotorcraftSim` alike (a mixin)."""
+
+    sim: RotorcraftSim
+
+    @property
+    def initial_state_scale(self) -> float:
+        """Factor on the random initial state's half-widths (a curriculum knob); see :class:`RotorcraftSim`."""
+        return self.sim.initial_state_scale
+
+    @initial_state_scale.setter
+    def initial_state_scale(self, value: float) -> None:
+        self.sim.initial_state_scale = value
+
+
+class RotorcraftEnv(SimShell, gym.Env):
     """Base class of the vehicle envs; the subclasses' docstrings document each vehicle and task.
 
     Subclasses set the class attributes ``spec_factory`` (a function returning the :class:`VehicleSpec`) and
@@ -122,6 +148,9 @@ class RotorcraftEnv(gym.Env):
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.sim.action_size,), dtype=np.float32)
         self._renderer: Renderer | None = None
+        # Buffers of the compiled step's reward terms and termination reason: read into Python values at once.
+        self._out = np.empty((9, 1))
+        self._reason = np.empty(1, dtype=np.int64)
 
     # --- public maps a controller uses ----------------------------------------------------------------------
     def action_to_command(self, action: np.ndarray) -> np.ndarray:
@@ -154,15 +183,6 @@ class RotorcraftEnv(gym.Env):
         return self.sim.state[0].copy()
 
     @property
-    def initial_state_scale(self) -> float:
-        """Factor on the random initial state's half-widths (a curriculum knob); see :class:`RotorcraftSim`."""
-        return self.sim.initial_state_scale
-
-    @initial_state_scale.setter
-    def initial_state_scale(self, value: float) -> None:
-        self.sim.initial_state_scale = value
-
-    @property
     def time(self) -> float:
         """Simulated time since reset (s)."""
         return float(self.sim.t[0])
@@ -180,8 +200,25 @@ class RotorcraftEnv(gym.Env):
         return obs, self._get_reset_info()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        sim = self.sim
+        if (
+            sim.fused and not sim.integral_observation and type(action) is np.ndarray
+            and action.dtype in _FLOAT_DTYPES and action.shape == self.action_space.shape
+            and action.flags.c_contiguous
+        ):  # fmt: skip
+            # The common case in one compiled call (which rejects a non-finite action before changing
+            # anything), and the info dict straight from its output: this is most of a step's cost otherwise.
+            obs, out, reason = sim.advance(action[None], self._out, self._reason)
+            values = out.ravel().tolist()  # (9, 1): the reward, then the info terms, as Python floats
+            info = info_terms(values[1:])
+            r = reason.item()
+            info["termination_reason"] = TERMINATION_REASONS[r] if r >= 0 else None
+            info["time"] = sim.steps.item() * sim.control_dt  # = self.time, without the array product
+            if self.render_mode == "human":
+                self.render()
+            return obs[0], values[0], r >= 0, False, info
         a = check_actions(action, self.action_space.shape)
-        obs, reward, terminated, info = self.sim.step(a[None])
+        obs, reward, terminated, info = sim.step(a[None])
         reason = int(info["termination_reason"][0])
         out = {k: float(v[0]) if v.ndim == 1 else v[0].copy() for k, v in info.items() if k != "termination_reason"}
         out["termination_reason"] = TERMINATION_REASONS[reason] if reason >= 0 else None

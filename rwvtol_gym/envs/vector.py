@@ -20,14 +20,18 @@ from gymnasium.vector.utils import batch_space
 from rwvtol_gym.envs.core import TERMINATION_REASONS, RotorcraftSim, check_actions
 from rwvtol_gym.envs.rotorcraft_env import (
     RotorcraftEnv,
+    SimShell,
     check_observation_width,
     resolve_disturbances,
     resolve_params,
     resolve_weights,
 )
 
+#: ``info["termination_reason"]`` by reason index, "" (not terminated) last so that index −1 finds it.
+_REASON_NAMES = np.array((*TERMINATION_REASONS, ""), dtype=object)
 
-class RotorcraftVectorEnv(VectorEnv):
+
+class RotorcraftVectorEnv(SimShell, VectorEnv):
     """``num_envs`` copies of a :class:`RotorcraftEnv` subclass, stepped in one batched call.
 
     Args:
@@ -99,15 +103,6 @@ class RotorcraftVectorEnv(VectorEnv):
         self.max_episode_steps = max_episode_steps
         self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
-
-    @property
-    def initial_state_scale(self) -> float:
-        """Factor on the random initial state's half-widths (a curriculum knob); see :class:`RotorcraftSim`."""
-        return self.sim.initial_state_scale
-
-    @initial_state_scale.setter
-    def initial_state_scale(self, value: float) -> None:
-        self.sim.initial_state_scale = value
 
     # the same public maps as the single env, batch-first
     def action_to_command(self, action: np.ndarray) -> np.ndarray:
@@ -213,7 +208,7 @@ class RotorcraftVectorEnv(VectorEnv):
                 continue
             out[key], out["_" + key] = value, everyone.copy()
         reason = info["termination_reason"]
-        names = np.array([TERMINATION_REASONS[r] if r >= 0 else "" for r in reason], dtype=object)
+        names = _REASON_NAMES[reason]  # reason −1 picks the last entry, ""
         out["termination_reason"], out["_termination_reason"] = names, reason >= 0
         out["time"], out["_time"] = self.sim.t.copy(), everyone.copy()
         return out

@@ -23,5 +23,7 @@ Every module provides the same interface (see ``helicopter``, ``hexacopter``, ``
 
 Each model's equations are written once, as numba-compiled kernels over one vehicle (a state row, an input row,
 the packed parameters); ``derivative`` and the other batch-first functions are thin wrappers over compiled loops
-across rows (see :mod:`rwvtol_gym.integrators`).
+across rows (see :mod:`rwvtol_gym.integrators`). For the envs' fused step each module also has the compiled
+``_control_row(x, command, p, dt, n_steps, work, kin)``: one control period of one row (``command_to_inputs``,
+the RK4 sub-steps with ``project``, ``kinematics``) from the same kernels (:func:`rwvtol_gym.integrators.control_row`).
 """

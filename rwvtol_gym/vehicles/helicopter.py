@@ -103,6 +103,7 @@ from scipy.optimize import brentq
 from rwvtol_gym.integrators import (
     RK4_WORK_ROWS,
     as_rows,
+    control_row,
     evaluate_compiled,
     integrate_compiled,
     map_rows,
@@ -438,7 +439,7 @@ def project(state: np.ndarray) -> np.ndarray:
 # The equations live once, in the per-row kernels below (numba); the public batch-first functions are thin
 # wrappers over compiled row loops. Parameters reach the kernels as one packed float64 vector.
 (_M, _JX, _JY, _JZ, _XM, _YM, _ZM, _XT, _ZT, _QD, _DH, _W, _REACT, _SPIN, _OMEGA, _RADIUS, _RHO, _AREA, _SIGMA,
- _CD0) = range(20)  # fmt: skip
+ _CD0, _INDUCED_DENOMINATOR, _PROFILE_POWER) = range(22)  # fmt: skip
 
 
 @functools.lru_cache(maxsize=64)
@@ -449,6 +450,12 @@ def params_vector(params: Params) -> np.ndarray:
               p.tail_rotor_x, p.tail_rotor_z, p.Q, p.drag_height, p.weight, float(bool(p.reaction_torque)),
               float(p.rotor_spin), p.rotor_speed, p.rotor_radius, p.air_density, p.disc_area, p.blade_solidity,
               p.profile_drag_coefficient)  # fmt: skip
+    # The rotor torque's constant parts, evaluated once here in the kernel's order of operations (the same
+    # numbers bit for bit) instead of at every derivative evaluation: √(2ρA) and ρA(ΩR)³σC_D0/8.
+    rho, area, tip_speed = p.air_density, p.disc_area, p.rotor_speed * p.rotor_radius
+    sigma, cd0 = p.blade_solidity, p.profile_drag_coefficient
+    profile_power = rho * area * (tip_speed * tip_speed * tip_speed) * sigma * cd0 / 8.0
+    values += (math.sqrt(2.0 * rho * area), profile_power)
     vec = np.array(values, dtype=np.float64)
     vec.setflags(write=False)
     return vec
@@ -458,12 +465,10 @@ def params_vector(params: Params) -> np.ndarray:
 def _rotor_torque(thrust: float, p: np.ndarray) -> float:
     # Q_M(T) = (|T|^{3/2}/√(2ρA) + ρA(ΩR)³σC_D0/8)/Ω, see the module docstring.
     T = abs(thrust)
-    rho, A = p[_RHO], p[_AREA]
-    tip_speed = p[_OMEGA] * p[_RADIUS]
-    # T·√T and a cubed product rather than pow(): the same numbers to rounding, several times faster.
-    induced_power = T * math.sqrt(T) / math.sqrt(2.0 * rho * A)
-    profile_power = rho * A * (tip_speed * tip_speed * tip_speed) * p[_SIGMA] * p[_CD0] / 8.0
-    return (induced_power + profile_power) / p[_OMEGA]
+    # T·√T rather than pow(): the same numbers to rounding, several times faster. √(2ρA) and the profile power
+    # ρA(ΩR)³σC_D0/8 are constants of the parameter vector (see params_vector).
+    induced_power = T * math.sqrt(T) / p[_INDUCED_DENOMINATOR]
+    return (induced_power + p[_PROFILE_POWER]) / p[_OMEGA]
 
 
 @row_kernel
@@ -536,16 +541,34 @@ def _derivative_row(x: np.ndarray, u: np.ndarray, e: np.ndarray, has_e: bool, p:
 
 
 @row_kernel
+def _kinematics_row(x: np.ndarray, out: np.ndarray) -> None:
+    for j in range(3):
+        out[j] = x[j]
+        # ẋ = R v, row j of R times the body velocity.
+        out[3 + j] = x[6 + 3 * j] * x[3] + x[7 + 3 * j] * x[4] + x[8 + 3 * j] * x[5]
+        out[15 + j] = x[15 + j]
+    for j in range(9):
+        out[6 + j] = x[6 + j]
+
+
+@row_kernel
 def _kinematics_rows(x: np.ndarray, out: np.ndarray) -> None:
     for i in range(x.shape[0]):
-        xi, oi = x[i], out[i]
-        for j in range(3):
-            oi[j] = xi[j]
-            # ẋ = R v, row j of R times the body velocity.
-            oi[3 + j] = xi[6 + 3 * j] * xi[3] + xi[7 + 3 * j] * xi[4] + xi[8 + 3 * j] * xi[5]
-            oi[15 + j] = xi[15 + j]
-        for j in range(9):
-            oi[6 + j] = xi[6 + j]
+        _kinematics_row(x[i], out[i])
+
+
+@row_kernel
+def _command_to_inputs_row(command: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    # The command is the inputs (see command_to_inputs).
+    for j in range(INPUT_SIZE):
+        out[j] = command[j]
+
+
+@row_kernel
+def _control_row(x, command, p, dt, n_steps, work, kin):
+    # One control period of one row for the env's fused step (rwvtol_gym.envs.core._control_steps).
+    return control_row(_derivative_row, _project_row, _command_to_inputs_row, _kinematics_row, x, command, p, dt,
+                       n_steps, work, kin)  # fmt: skip
 
 
 @row_kernel

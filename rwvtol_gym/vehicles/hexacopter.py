@@ -89,6 +89,7 @@ from numba import njit, prange
 
 from rwvtol_gym.integrators import (
     RK4_WORK_ROWS,
+    control_row,
     evaluate_compiled,
     integrate_compiled,
     map_rows,
@@ -430,16 +431,20 @@ def _derivative_row(x: np.ndarray, u: np.ndarray, e: np.ndarray, has_e: bool, p:
 
 
 @row_kernel
+def _kinematics_row(x: np.ndarray, out: np.ndarray) -> None:
+    for j in range(6):
+        out[j] = x[j]
+    R = quaternion_to_rotation(x[6], x[7], x[8], x[9])
+    for j in range(9):
+        out[6 + j] = R[j]
+    for j in range(3):
+        out[15 + j] = x[10 + j]
+
+
+@row_kernel
 def _kinematics_rows(x: np.ndarray, out: np.ndarray) -> None:
     for i in range(x.shape[0]):
-        xi, oi = x[i], out[i]
-        for j in range(6):
-            oi[j] = xi[j]
-        R = quaternion_to_rotation(xi[6], xi[7], xi[8], xi[9])
-        for j in range(9):
-            oi[6 + j] = R[j]
-        for j in range(3):
-            oi[15 + j] = xi[10 + j]
+        _kinematics_row(x[i], out[i])
 
 
 def kinematics(state: np.ndarray) -> np.ndarray:
@@ -461,6 +466,20 @@ def _project_rows(rows: np.ndarray) -> None:
 @row_kernel
 def _derivative_rows(x, u, e, has_e, p, out):
     map_rows(_derivative_row, x, u, e, has_e, p, out)
+
+
+@row_kernel
+def _command_to_inputs_row(command: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    # The command is the inputs (see command_to_inputs).
+    for j in range(INPUT_SIZE):
+        out[j] = command[j]
+
+
+@row_kernel
+def _control_row(x, command, p, dt, n_steps, work, kin):
+    # One control period of one row for the env's fused step (rwvtol_gym.envs.core._control_steps).
+    return control_row(_derivative_row, _project_row, _command_to_inputs_row, _kinematics_row, x, command, p, dt,
+                       n_steps, work, kin)  # fmt: skip
 
 
 @row_loop

@@ -80,6 +80,7 @@ from scipy.optimize import minimize
 
 from rwvtol_gym.integrators import (
     RK4_WORK_ROWS,
+    control_row,
     evaluate_compiled,
     integrate_compiled,
     map_rows,
@@ -286,6 +287,8 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 # thin wrappers over compiled row loops, so F(α), τ(α) and their derivatives have one implementation, which
 # the dynamics kernel shares. Parameters reach the kernels as one packed float64 vector.
 (_MASS, _GRAV, _IXX, _IYY, _IZZ, _ARM, _KF, _KM, _TILT_LIMIT) = range(9)
+#: Where the command bounds of :func:`command_bounds` start in the vector (low, then high; 8 entries each).
+_CMD_LOW, _CMD_HIGH = 9, 9 + INPUT_SIZE
 #: Columns of Rz_i for the kernels: Rz_i e1 = (cos θ_i, sin θ_i, 0) and Rz_i e2 = (−sin θ_i, cos θ_i, 0), from
 #: the same ``_ARM_ROTATIONS`` (so cos(π/2) is the same rounded 6e−17 everywhere).
 _ARM_E1 = np.ascontiguousarray(_ARM_ROTATIONS[:, :, 0])
@@ -297,8 +300,10 @@ _SPINS = np.ascontiguousarray(SPIN_DIRECTIONS)
 def params_vector(params: Params) -> np.ndarray:
     """The parameters as the kernels read them: a read-only float64 vector (cached per ``Params``)."""
     p = params
-    vec = np.array([p.mass, p.gravity, p.inertia_xx, p.inertia_yy, p.inertia_zz, p.arm_length,
-                    p.thrust_coefficient, p.drag_coefficient, p.tilt_limit], dtype=np.float64)  # fmt: skip
+    low, high = _command_bounds(params)
+    scalars = [p.mass, p.gravity, p.inertia_xx, p.inertia_yy, p.inertia_zz, p.arm_length, p.thrust_coefficient,
+               p.drag_coefficient, p.tilt_limit]  # fmt: skip
+    vec = np.concatenate([scalars, low, high]).astype(np.float64)
     vec.setflags(write=False)
     return vec
 
@@ -530,10 +535,15 @@ def _derivative_row(x: np.ndarray, u: np.ndarray, e: np.ndarray, has_e: bool, p:
 
 
 @row_kernel
+def _kinematics_row(x: np.ndarray, out: np.ndarray) -> None:
+    for j in range(18):
+        out[j] = x[j]
+
+
+@row_kernel
 def _kinematics_rows(x: np.ndarray, out: np.ndarray) -> None:
     for i in range(x.shape[0]):
-        for j in range(18):
-            out[i, j] = x[i, j]
+        _kinematics_row(x[i], out[i])
 
 
 def kinematics(state: np.ndarray) -> np.ndarray:
@@ -555,6 +565,13 @@ def _project_rows(rows: np.ndarray) -> None:
 @row_kernel
 def _derivative_rows(x, u, e, has_e, p, out):
     map_rows(_derivative_row, x, u, e, has_e, p, out)
+
+
+@row_kernel
+def _control_row(x, command, p, dt, n_steps, work, kin):
+    # One control period of one row for the env's fused step (rwvtol_gym.envs.core._control_steps).
+    return control_row(_derivative_row, _project_row, _command_to_inputs_row, _kinematics_row, x, command, p, dt,
+                       n_steps, work, kin)  # fmt: skip
 
 
 @row_loop
@@ -777,22 +794,27 @@ def command_to_inputs(command: np.ndarray, params: Params) -> np.ndarray:
     c = np.asarray(command, dtype=np.float64)
     if c.shape[-1:] != (INPUT_SIZE,):
         raise ValueError(f"command must have {INPUT_SIZE} entries in its last axis, got shape {c.shape}")
-    low, high = _command_bounds(params)
     inputs = np.empty(c.shape)
-    _command_to_inputs_rows(np.ascontiguousarray(c).reshape(-1, INPUT_SIZE), low, high, inputs.reshape(-1, INPUT_SIZE))
+    _command_to_inputs_rows(np.ascontiguousarray(c).reshape(-1, INPUT_SIZE), params_vector(params),
+                            inputs.reshape(-1, INPUT_SIZE))  # fmt: skip
     return inputs
 
 
 @row_kernel
-def _command_to_inputs_rows(command: np.ndarray, low: np.ndarray, high: np.ndarray, out: np.ndarray) -> None:
+def _command_to_inputs_row(command: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    for j in range(INPUT_SIZE):
+        c = command[j]
+        if c < p[_CMD_LOW + j]:  # as np.clip: NaN passes through
+            c = p[_CMD_LOW + j]
+        elif c > p[_CMD_HIGH + j]:
+            c = p[_CMD_HIGH + j]
+        out[j] = _SPINS[j] * c**2 if j < 4 else c
+
+
+@row_kernel
+def _command_to_inputs_rows(command: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     for i in range(command.shape[0]):
-        for j in range(INPUT_SIZE):
-            c = command[i, j]
-            if c < low[j]:  # as np.clip: NaN passes through
-                c = low[j]
-            elif c > high[j]:
-                c = high[j]
-            out[i, j] = _SPINS[j] * c**2 if j < 4 else c
+        _command_to_inputs_row(command[i], p, out[i])
 
 
 def inputs_to_command(inputs: np.ndarray, params: Params) -> np.ndarray:
