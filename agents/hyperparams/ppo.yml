@@ -17,18 +17,7 @@ default:
   checkpoint_freq: 250000
 # Per-env budgets: the Hexacopter hovers after 1M steps; the tilted-pose TiltQuad task, the helicopter and the
 # tracking tasks need longer (measured: at 1M steps they hovered 15-30 cm off or left the flight volume).
-rwvtol/TiltQuad-Hover-v0:
-  # Holding a random tilted pose: with the defaults (3M steps) the agent froze its tilts 0.13 rad off the
-  # setpoint (25 % success); a wider net, smaller initial noise and attitude weight 1.0 reached 35 % at 4M
-  # steps and plateaued there (attitude 3.0 / position 2.0: 5 %). This entry produced the shipped agent.
-  n_timesteps: 4000000
-  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.0, activation_fn: tanh}
-  eval_freq: 500000
-  checkpoint_freq: 500000
-  env_kwargs: {reward_weights: {attitude: 1.0}}
-rwvtol/Helicopter-Hover-v0:
-  n_timesteps: 3000000
-rwvtol/Hexacopter-Hover-v1:
+rwvtol/Hexacopter-Hover-v1: &precise_hover
   # The precise, seed-robust recipe (issue 13). Measured on Hexacopter-Hover (20 evaluation episodes, seeds
   # 10000..): the defaults above end 4-12 cm off with 5-100 % success depending on the training seed (seed 7:
   # 5 %, 11.7 cm, a steady 0.13 rad yaw offset). What fixed it, one change at a time on the bad seeds:
@@ -54,6 +43,17 @@ rwvtol/Hexacopter-Hover-v1:
   # from update to update (0.7-11 cm across one run's evaluations), and the last one was never the best.
   select_best: {episodes: 16}
   eval_freq: 100000
+# The same precise recipe on the other two Hover envs (issue 13).
+rwvtol/Helicopter-Hover-v0:
+  <<: *precise_hover
+rwvtol/TiltQuad-Hover-v0:
+  # Holding a random tilted pose. Before the precise recipe (defaults, 3M steps) the agent froze its tilts
+  # 0.13 rad off the setpoint (25 % success); a wider net, smaller initial noise and attitude weight 1.0
+  # reached 35 % at 4M steps and plateaued there (attitude 3.0 / position 2.0: 5 %).
+  <<: *precise_hover
+  n_timesteps: 4000000
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh}
+  checkpoint_freq: 500000
 rwvtol/Hexacopter-Track-v1: &track
   n_timesteps: 5000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -1.5, activation_fn: tanh}

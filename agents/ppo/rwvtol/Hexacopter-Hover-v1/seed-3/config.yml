@@ -34,3 +34,6 @@ hyperparams:
 curriculum:
   start: 0.1
   until: 0.25
+select_best:
+  episodes: 16
+  eval_freq: 100000
