@@ -5,12 +5,12 @@ Usage::
     python benchmarks/time_to_hover.py [agents/ppo/rwvtol/Hexacopter-Hover-v1] [--position 0.02] [--attitude 0.02]
 
 Reads each ``seed-<k>/progress.csv`` under the directory: during training, ``rwvtol_gym.training`` logs the
-harness's median final position and attitude errors on 8 fixed episodes every ``eval_freq`` steps
-(``eval/final_position_error``, ``eval/final_attitude_error``) beside SB3's ``time/time_elapsed``. The time to
-hover of a seed is the first logged time at which both medians are within the targets (the precision targets
-of the reliable-RL work: 2 cm and 0.02 rad); "never" if no evaluation met them. It also prints the wall time
-of the whole run and the throughput, and the median over seeds. This reads logs; it trains nothing. The
-figures depend on what else the machine ran at the time, which the logs do not record.
+harness's median final position and attitude errors on fixed episodes (8, or the held-out episodes of
+``select_best``) every ``eval_freq`` steps (``eval/final_position_error``, ``eval/final_attitude_error``) beside
+SB3's ``time/time_elapsed``. The time to hover of a seed is the first logged time at which both medians are within
+the targets (the precision targets of the reliable-RL work: 2 cm and 0.02 rad); "never" if no evaluation met them.
+It also prints the wall time of the whole run and the throughput, and the median over seeds. This reads logs; it
+trains nothing. The figures depend on what else the machine ran at the time, which the logs do not record.
 """
 
 from __future__ import annotations
@@ -64,7 +64,10 @@ def main(argv: list[str] | None = None) -> int:
     seeds = [(k, d) for k, d in seeds if (d / "progress.csv").is_file()]
     if not seeds:
         parser.error(f"no seed-<k>/progress.csv under {args.runs}")
-    print(f"{args.runs}: targets {args.position} m, {args.attitude} rad (median of 8 episodes at each evaluation)")
+    print(
+        f"{args.runs}: targets {args.position} m, {args.attitude} rad "
+        "(medians over the episodes of each logged evaluation: 8, or select_best's held-out ones)"
+    )
     print("| seed | first within target [s] | at step | held from [s] | run wall [s] | run steps | env steps/s |")
     print("|---|---|---|---|---|---|---|")
     firsts, helds = [], []
