@@ -3,7 +3,8 @@
 Usage::
 
     python benchmarks/step_rate.py [--quick] [--sizes 1 64 1024 4096] [--threads-from N] [--compile-time]
-                                   [--profile] [--ppo] [--peers] [--reference DIR] [--update-readme README.md]
+                                   [--profile] [--ppo] [--peers] [--randomised] [--reference DIR]
+                                   [--update-readme README.md]
 
 For each vehicle (Hover task, default settings: RK4 at 1 kHz, 100 Hz control, so one env-step is 0.01 s of
 simulated time): a single env from ``gym.make`` (with its default wrappers) and the native VectorEnv at each

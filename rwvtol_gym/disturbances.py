@@ -217,6 +217,17 @@ class Disturbances:
         return self.actuator_time_constant > 0.0
 
     @property
+    def acts_during_steps(self) -> bool:
+        """Whether an option acts at every step (wind, gusts, impulses, lag, noise, delay).
+
+        Parameter randomisation alone acts at reset only (each episode's parameters), so such an env keeps the
+        one-call fused step, with one parameter vector per row.
+        """
+        return (
+            self.has_wind or self.has_impulses or self.has_noise or self.has_lag or self.observation_delay > 0
+        )  # fmt: skip
+
+    @property
     def active(self) -> bool:
         """Whether any option is on (otherwise the env runs its nominal code path)."""
         return (
@@ -339,7 +350,15 @@ class DrydenFilter:
 
     def step(self, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The filter state one period later."""
-        return self.transition @ x + self.noise_chol @ rng.standard_normal(5)
+        return self.step_rows(np.asarray(x)[None], rng.standard_normal(5)[None])[0]
+
+    def step_rows(self, x: np.ndarray, noise: np.ndarray) -> np.ndarray:
+        """Filter states ``(N, 5)`` one period later, driven by unit white-noise draws ``noise`` ``(N, 5)``.
+
+        ``Φ x + L n`` as a stack of matrix-vector products: NumPy computes each row as the one-row product
+        ``Φ @ x_i`` (a gemv per row; a test checks it), so a row does not depend on the batch size.
+        """
+        return (np.matmul(self.transition, x[..., None]) + np.matmul(self.noise_chol, noise[..., None]))[..., 0]
 
     def output(self, x: np.ndarray) -> np.ndarray:
         """The gust (u, v, w) in mean-wind axes (m/s), ``(..., 3)``."""
@@ -418,6 +437,9 @@ class DisturbanceProcess:
         self.n = num_envs
         self.dt = control_dt
         self.true_params: list[Any] = [params] * num_envs
+        # The helicopter's momentum drag Q and its height, per row (its wind wrench, batched; see external).
+        self.momentum_drag = np.full(num_envs, params.Q if vehicle_name == "Helicopter" else 0.0)
+        self.drag_height = np.full(num_envs, getattr(params, "drag_height", 0.0))
         self.mean_wind = np.zeros((num_envs, 3))
         self.heading = np.zeros(num_envs)
         self.wind = np.zeros((num_envs, 3))  # total wind applied in the current period
@@ -452,6 +474,9 @@ class DisturbanceProcess:
             self.rngs[row] = rng
             if o.has_randomisation:
                 self.true_params[row] = randomise_params(self.nominal_params, o, rng)
+                if self.vehicle_name == "Helicopter":
+                    self.momentum_drag[row] = self.true_params[row].Q
+                    self.drag_height[row] = self.true_params[row].drag_height
             w = np.asarray(o.wind, dtype=float)
             heading = rng.uniform(-math.pi, math.pi) if o.wind_random_heading else 0.0
             c, s = math.cos(heading), math.sin(heading)
@@ -495,29 +520,29 @@ class DisturbanceProcess:
         if o.has_wind:
             v = kin[:, 3:6]
             if self.vehicle_name == "Helicopter":
+                # Q Rᵀw per row (a stack of one-row products, as the row alone computes it) and r_Q × (Q Rᵀw).
                 R = kin[:, 6:15].reshape(-1, 3, 3)
-                for i in range(self.n):
-                    p = self.true_params[i]
-                    f_body = p.Q * (R[i].T @ self.wind[i])
-                    e[i, :3] = p.Q * self.wind[i]
-                    d = p.drag_height
-                    e[i, 3:6] = (-d * f_body[1], d * f_body[0], 0.0)
+                Q, d = self.momentum_drag[:, None], self.drag_height
+                f_body = Q * np.matmul(R.transpose(0, 2, 1), self.wind[:, :, None])[..., 0]
+                e[:, :3] = Q * self.wind
+                e[:, 3] = -d * f_body[:, 1]
+                e[:, 4] = d * f_body[:, 0]
             else:
                 v_rel = v - self.wind
                 speed = np.linalg.norm(v_rel, axis=-1, keepdims=True)
                 e[:, :3] = -0.5 * o.air_density * self.drag_area * speed * v_rel
         if o.has_impulses:
-            for i in np.flatnonzero(live):
-                if self.impulse_left[i] == 0:
-                    rng = self.rngs[i]
-                    if rng.random() < self.impulse_probability:
-                        d = rng.standard_normal(6)
-                        f, t = d[:3], d[3:]
-                        self.impulse_wrench[i, :3] = o.impulse_force * f / max(np.linalg.norm(f), 1e-12)
-                        self.impulse_wrench[i, 3:] = o.impulse_torque * t / max(np.linalg.norm(t), 1e-12)
-                        self.impulse_left[i] = self.impulse_steps
-                    else:
-                        self.impulse_wrench[i] = 0.0
+            # Each idle live row draws its arrival, then (on an arrival) its directions: per row the same
+            # order of draws from its own generator as a row alone.
+            idle = np.flatnonzero(live & (self.impulse_left == 0))
+            self.impulse_wrench[idle] = 0.0
+            arrival = np.array([self.rngs[i].random() for i in idle]) < self.impulse_probability
+            for i in idle[arrival]:
+                d = self.rngs[i].standard_normal(6)
+                f, t = d[:3], d[3:]
+                self.impulse_wrench[i, :3] = o.impulse_force * f / max(np.linalg.norm(f), 1e-12)
+                self.impulse_wrench[i, 3:] = o.impulse_torque * t / max(np.linalg.norm(t), 1e-12)
+                self.impulse_left[i] = self.impulse_steps
             on = self.impulse_left > 0
             e[on] += self.impulse_wrench[on]
             self.impulse_left[live & on] -= 1
@@ -528,8 +553,9 @@ class DisturbanceProcess:
         if self.dryden is None:
             return
         rows = np.flatnonzero(live)
-        for i in rows:
-            self.gust_state[i] = self.dryden.step(self.gust_state[i], self.rngs[i])
+        if rows.size:
+            noise = np.stack([self.rngs[i].standard_normal(5) for i in rows])
+            self.gust_state[rows] = self.dryden.step_rows(self.gust_state[rows], noise)
         self._update_wind(rows)
 
     # ------------------------------------------------------------------------------------------------------

@@ -103,9 +103,11 @@ def integrate(
 #
 # where ``p`` is the vehicle's packed float64 parameter vector and ``e`` (6,) holds a WORLD force and a BODY
 # torque, read only when ``has_e``. The loops below take them as first-class function arguments, so they are
-# written once for every vehicle. A function argument cannot be cached (its value is a pointer to a Python
-# object), so the loops are inlined (``inline="always"``) into each vehicle's own cached wrappers, which name
-# the kernels as globals; a ``prange`` loop must live in such a wrapper too.
+# written once for every vehicle. They take the parameters as ROWS, ``(N, P)`` or one row ``(1, P)`` broadcast
+# to every state row: a batch of vehicles with their own parameters (per-episode randomisation) integrates in
+# the same one call as a batch of identical ones. A function argument cannot be cached (its value is a pointer
+# to a Python object), so the loops are inlined (``inline="always"``) into each vehicle's own cached wrappers,
+# which name the kernels as globals; a ``prange`` loop must live in such a wrapper too.
 #
 # numba caches by source file (keyed on that file's contents): after editing this file (or
 # rwvtol_gym/vehicles/_compiled.py), delete the vehicle modules' ``__pycache__/*.nbi`` (and those of
@@ -193,14 +195,18 @@ CONTROL_WORK_ROWS = RK4_WORK_ROWS + 2
 
 
 @njit(inline="always", error_model="numpy")
-def control_row(derivative_row, project_row, inputs_row, kinematics_row, x, command, pvec, dt, n_steps, work, kin):
+def control_row(derivative_row, project_row, inputs_row, kinematics_row, x, command, command_pvec, pvec, dt, n_steps,
+                work, kin):  # fmt: skip
     """One control period of one row in place: inputs of the held command, ``n_steps`` RK4 steps, kinematics.
 
     The env's per-step kernel calls this once per row, so mapping the command, integrating and reading the
-    kinematics back cost no calls from Python. ``inputs_row(command, pvec, out)`` is the vehicle's
+    kinematics back cost no calls from Python. ``inputs_row(command, command_pvec, out)`` is the vehicle's
     ``command_to_inputs`` and ``kinematics_row(x, out)`` its ``kinematics`` for one row.
 
     Args:
+        command_pvec: The parameter vector that maps the command to inputs: the NOMINAL one (the flight
+            software's model), also when the row's physics runs on randomised parameters.
+        pvec: The row's parameter vector, which the RK4 sub-steps integrate.
         work: Scratch, shape ``(CONTROL_WORK_ROWS, w)`` with ``w`` at least the state and input sizes.
         kin: The row's kinematics ``(18,)``, written after the step.
 
@@ -208,25 +214,51 @@ def control_row(derivative_row, project_row, inputs_row, kinematics_row, x, comm
         Whether a step diverged (see :func:`rk4_row`).
     """
     u = work[RK4_WORK_ROWS]
-    inputs_row(command, pvec, u)
+    inputs_row(command, command_pvec, u)
     diverged = rk4_row(derivative_row, project_row, x, u, work[RK4_WORK_ROWS + 1], False, pvec, dt, n_steps, work)
     kinematics_row(x, kin)
     return diverged
 
 
 @njit(inline="always", error_model="numpy")
-def rk4_rows(derivative_row, project_row, state, inputs, external, has_external, pvec, dt, n_steps, diverged):
-    """:func:`rk4_row` over every row of ``state`` (in place), serially; ``diverged[i]`` set per row."""
+def rk4_rows(derivative_row, project_row, state, inputs, external, has_external, pvecs, dt, n_steps, diverged):
+    """:func:`rk4_row` over every row of ``state`` (in place), serially; ``diverged[i]`` set per row.
+
+    ``pvecs`` is ``(N, P)`` (row ``i`` integrates with ``pvecs[i]``) or ``(1, P)`` (one vector for every row).
+    """
     n_rows, n = state.shape
     work = np.empty((RK4_WORK_ROWS, n))
     for i in range(n_rows):
         ui = inputs[i] if inputs.shape[0] > 1 else inputs[0]
         ei = external[i] if external.shape[0] > 1 else external[0]
-        diverged[i] = rk4_row(derivative_row, project_row, state[i], ui, ei, has_external, pvec, dt, n_steps, work)
+        pi = pvecs[i] if pvecs.shape[0] > 1 else pvecs[0]
+        diverged[i] = rk4_row(derivative_row, project_row, state[i], ui, ei, has_external, pi, dt, n_steps, work)
 
 
 # ----- Python side: batch-first arrays <-> the rows the compiled functions take -----
 _NO_EXTERNAL = np.zeros((1, 6))
+
+
+def params_rows(params: Any, params_vector: Callable[[Any], np.ndarray], size: int) -> np.ndarray:
+    """The parameter rows the compiled loops take: ``(1, P)`` of one ``Params``, or per-row vectors as given.
+
+    Args:
+        params: The vehicle's ``Params`` (for every row), or per-row parameter vectors ``(N, P)``: rows of
+            ``params_vector``, e.g. of each episode's randomised ``Params``.
+        params_vector: The vehicle's packing function.
+        size: P, the length of the vehicle's parameter vector.
+
+    Raises:
+        ValueError: For an array that is not real, finite and of shape ``(N, size)``.
+    """
+    if not isinstance(params, np.ndarray):
+        return params_vector(params)[None]
+    if params.ndim != 2 or params.shape[1] != size or params.dtype.kind not in "iuf" or not np.all(np.isfinite(params)):
+        raise ValueError(
+            f"per-row params must be a finite real array of shape (N, {size}) (rows of params_vector), "
+            f"got {params.dtype} of shape {params.shape}"
+        )
+    return np.ascontiguousarray(params, dtype=np.float64)
 
 
 def as_rows(array: Any, size: int, batch: tuple[int, ...], name: str) -> np.ndarray:
@@ -288,7 +320,7 @@ def integrate_compiled(
     integrate_parallel: Callable[..., None] | None,
     state: np.ndarray,
     inputs: np.ndarray,
-    pvec: np.ndarray,
+    pvecs: np.ndarray,
     dt: float,
     n_steps: int,
     external: np.ndarray | None = None,
@@ -304,7 +336,8 @@ def integrate_compiled(
             its rows equal the serial loop's bit for bit.
         state: States ``(N, n)`` or ``(n,)``; not modified.
         inputs: Inputs ``(N, m)`` or ``(m,)``.
-        pvec: The vehicle's parameter vector.
+        pvecs: The vehicle's parameter vector ``(P,)`` or ``(1, P)`` for every row, or one per row ``(N, P)``
+            (see :func:`params_rows`); row ``i`` equals its own one-row call bit for bit either way.
         dt: Step (s), positive.
         n_steps: Number of steps, at least 1.
         external: External wrench ``(N, 6)`` or ``(6,)`` (world force N, body torque N·m), or ``None``.
@@ -313,7 +346,7 @@ def integrate_compiled(
         ``(state, diverged)``: the new states (same shape as ``state``) and a bool per row.
 
     Raises:
-        ValueError: For a non-positive ``dt`` or ``n_steps < 1``.
+        ValueError: For a non-positive ``dt``, ``n_steps < 1`` or parameter rows that are neither 1 nor N.
     """
     if not dt > 0.0:
         raise ValueError(f"dt must be > 0, got {dt}")
@@ -326,8 +359,15 @@ def integrate_compiled(
     if u.shape[:-1] != batch or not u.flags.c_contiguous:
         u = as_rows(u, u.shape[-1], batch, "inputs")
     e = _NO_EXTERNAL if external is None else as_rows(external, 6, batch, "external")
+    p = np.asarray(pvecs, dtype=np.float64)
+    if p.ndim == 1:
+        p = p[None]
+    if p.ndim != 2 or p.shape[0] not in (1, x.shape[0]):
+        raise ValueError(f"pvecs must be (P,), (1, P) or ({x.shape[0]}, P) for {x.shape[0]} state rows, got {p.shape}")
+    if not p.flags.c_contiguous:
+        p = np.ascontiguousarray(p)
     diverged = np.zeros(x.shape[0], dtype=np.bool_)
     threads = PARALLEL_MIN_ROWS is not None and integrate_parallel is not None and x.shape[0] >= PARALLEL_MIN_ROWS
     run = integrate_parallel if threads else integrate_serial
-    run(x, u, e, external is not None, pvec, float(dt), int(n_steps), diverged)
+    run(x, u, e, external is not None, p, float(dt), int(n_steps), diverged)
     return x.reshape(s.shape), diverged.reshape(s.shape[:-1])

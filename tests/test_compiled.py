@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 import rwvtol_gym
-from rwvtol_gym import integrators, spatial
+from rwvtol_gym import disturbances, integrators, spatial
 from rwvtol_gym.integrators import integrate
 from rwvtol_gym.vehicles import helicopter, hexacopter, tiltquad
 
@@ -209,6 +209,33 @@ def test_batch_equals_single_rows_and_parallel_equals_serial(name, monkeypatch):
     monkeypatch.setattr(integrators, "PARALLEL_MIN_ROWS", 1)
     y_parallel, _ = mod.integrate_rows(x, u, p, DT, 3, external=e)
     np.testing.assert_array_equal(y_parallel, y)
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_per_row_params_in_one_call_equal_one_call_per_row(name, monkeypatch):
+    """Parameter rows ``(N, P)``: row i of the one batched call equals its own call with its own Params, exactly."""
+    mod, p = CASES[name]
+    c = random_case(name, seed=3)
+    x, u, e = c["state"], c["inputs"], c["external"]
+    options = disturbances.CONDITIONS["mismatch"]
+    rngs = [np.random.default_rng([4, i]) for i in range(N_ROWS)]
+    drawn = [disturbances.randomise_params(p, options, rng) for rng in rngs]
+    rows = np.stack([mod.params_vector(q) for q in drawn])
+    assert len({q.mass for q in drawn}) == N_ROWS  # every row its own vehicle
+    y, diverged = mod.integrate_rows(x, u, rows, DT, 3, external=e)
+    for i in range(N_ROWS):
+        y_i, d_i = mod.integrate_rows(x[i : i + 1], u[i : i + 1], drawn[i], DT, 3, external=e[i : i + 1])
+        np.testing.assert_array_equal(y[i], y_i[0])
+        assert diverged[i] == d_i[0]
+    # One row of parameters broadcasts to every state row, as one Params does.
+    np.testing.assert_array_equal(
+        mod.integrate_rows(x, u, rows[:1], DT, 3)[0], mod.integrate_rows(x, u, drawn[0], DT, 3)[0]
+    )
+    monkeypatch.setattr(integrators, "PARALLEL_MIN_ROWS", 1)
+    np.testing.assert_array_equal(mod.integrate_rows(x, u, rows, DT, 3, external=e)[0], y)
+    for bad in (rows[:, :-1], rows[:2], rows[0], np.where(np.arange(rows.shape[1]) == 0, np.nan, rows)):
+        with pytest.raises(ValueError, match="params|pvecs"):
+            mod.integrate_rows(x, u, bad, DT, 3)
 
 
 # ----------------------------------------------------------------------------------------------------------------

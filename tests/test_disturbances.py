@@ -297,6 +297,62 @@ def test_vector_rows_equal_single_envs_bit_for_bit_with_every_disturbance(env_id
     assert ended >= n  # through autoresets
 
 
+def _integrate_row_by_row(sim, inputs, external):
+    """The route before issue 14: one compiled call per row, each with that row's randomised ``Params``."""
+    state = np.empty_like(sim.state)
+    diverged = np.empty(sim.num_envs, dtype=bool)
+    for i in range(sim.num_envs):
+        e = None if external is None else external[i : i + 1]
+        state[i : i + 1], diverged[i : i + 1] = sim.vehicle.integrate_rows(
+            sim.state[i : i + 1], inputs[i : i + 1], sim.dist.true_params[i], sim.physics_dt, sim.substeps, e
+        )
+    sim.state, sim._diverged = state, diverged
+
+
+EVERY_DISTURBANCE = dataclasses.replace(
+    CONDITIONS["all"], impulse_rate=2.0, noise_attitude=0.01, noise_body_rates=0.01, actuator_time_constant=0.03
+)
+
+
+@pytest.mark.parametrize("condition", ["mismatch", "every"])
+@pytest.mark.parametrize("env_id", HOVER)
+def test_batched_randomisation_equals_per_row_randomisation_and_the_single_env(env_id, condition):
+    """All rows' own parameters in one compiled call == one call per row == the single env, bit for bit.
+
+    ``mismatch`` alone keeps the fused one-call step (randomisation acts at reset only); with every disturbance
+    on the step takes the general path. The per-row route runs the general path with one call per row.
+    """
+    dist = CONDITIONS["mismatch"] if condition == "mismatch" else EVERY_DISTURBANCE
+    n, kwargs = 4, {"max_episode_steps": 40, "disturbances": dist}
+    batched = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    per_row = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    single = gym.make_vec(env_id, num_envs=n, vectorization_mode="sync", **kwargs)
+    sim, old = batched.unwrapped.sim, per_row.unwrapped.sim
+    assert sim.fused == (condition == "mismatch")
+    old.fused = False
+    old._integrate_disturbed = lambda inputs, external: _integrate_row_by_row(old, inputs, external)
+    first = [e.reset(seed=5)[0] for e in (batched, per_row, single)]
+    for obs in first[1:]:
+        np.testing.assert_array_equal(first[0], obs)
+    assert len({p.mass for p in sim.dist.true_params}) == n  # every row its own vehicle
+    rng = np.random.default_rng(0)
+    trim = sim.trim_action
+    ended = 0
+    for _ in range(100):
+        a = np.clip(trim + 0.3 * rng.uniform(-1, 1, batched.action_space.shape), -1, 1).astype(np.float32)
+        s1, s2, s3 = batched.step(a), per_row.step(a), single.step(a)
+        for k in range(4):
+            np.testing.assert_array_equal(s1[k], s2[k])
+            np.testing.assert_array_equal(s1[k], s3[k])
+        for key in ("reward_tracking", "position_error", "termination_reason"):
+            np.testing.assert_array_equal(s1[4][key], s2[4][key])
+        if dist.has_wind:
+            np.testing.assert_array_equal(s1[4]["wind"], s3[4]["wind"])
+        ended += int(np.sum(s1[2] | s1[3]))
+    assert ended >= n  # through autoresets: new parameter draws in the rows that reset
+    np.testing.assert_array_equal(sim.state, old.state)
+
+
 def test_dryden_output_does_not_depend_on_the_batch_size():
     f = DrydenFilter(*dryden_low_altitude(10.0, 7.7), 3.0, 0.01)
     x = np.random.default_rng(0).standard_normal((64, 5))
@@ -305,6 +361,20 @@ def test_dryden_output_does_not_depend_on_the_batch_size():
         np.testing.assert_array_equal(f.output(x[i : i + 1])[0], batched[i])
         np.testing.assert_array_equal(f.output(x[i]), batched[i])
     np.testing.assert_allclose(batched, x @ f.C.T, rtol=1e-14, atol=1e-15)
+
+
+def test_dryden_step_of_a_batch_equals_each_row_stepped_alone():
+    f = DrydenFilter(*dryden_low_altitude(10.0, 7.7), 3.0, 0.01)
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal((64, 5)) * 10.0 ** rng.uniform(-3, 3, (64, 1))
+    noise = rng.standard_normal((64, 5))
+    batched = f.step_rows(x, noise)
+    for i in range(64):
+        np.testing.assert_array_equal(f.step_rows(x[i : i + 1], noise[i : i + 1])[0], batched[i])
+        np.testing.assert_array_equal(f.transition @ x[i] + f.noise_chol @ noise[i], batched[i])  # as before
+    # step (one state, its own generator) draws the noise and steps the same way.
+    n0 = np.random.default_rng(2).standard_normal(5)
+    np.testing.assert_array_equal(f.step(x[0], np.random.default_rng(2)), f.step_rows(x[:1], n0[None])[0])
 
 
 def test_numpy_scalars_are_accepted_and_non_real_values_rejected():

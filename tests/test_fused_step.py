@@ -24,9 +24,9 @@ from rwvtol_gym.vehicles import hexacopter
 STEPS = 120  # long enough for random actions to end some episodes (terminations and resets included)
 
 
-def rollout(env_id: str, fused: bool, num_envs: int = 5, seed: int = 4) -> list[tuple]:
+def rollout(env_id: str, fused: bool, num_envs: int = 5, seed: int = 4, disturbances: str | None = None) -> list[tuple]:
     """A VectorEnv rollout with random actions (autoresets included), the fused step on or off."""
-    envs = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point")
+    envs = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", disturbances=disturbances)
     sim = envs.unwrapped.sim
     assert sim.fused
     sim.fused = fused
@@ -63,6 +63,17 @@ def test_fused_step_across_threads_equals_the_serial_loop(env_id, monkeypatch):
     serial = rollout(env_id, fused=True)
     monkeypatch.setattr(integrators, "PARALLEL_MIN_ROWS", 1)
     assert_records_equal(rollout(env_id, fused=True), serial)
+
+
+@pytest.mark.parametrize("env_id", rwvtol_gym.ENV_IDS[::2])
+def test_randomised_fused_step_equals_the_general_path_serially_and_across_threads(env_id, monkeypatch):
+    # Parameter randomisation alone keeps the fused step, each row on its own parameter vector.
+    fused = rollout(env_id, fused=True, disturbances="mismatch")
+    assert any(np.any(rec[2]) for rec in fused[1:-1]), "no episode ended: the test would miss the new draws"
+    assert_records_equal(fused, rollout(env_id, fused=False, disturbances="mismatch"))
+    assert not np.array_equal(fused[-1][0], rollout(env_id, fused=True)[-1][0])  # the parameters matter
+    monkeypatch.setattr(integrators, "PARALLEL_MIN_ROWS", 1)
+    assert_records_equal(rollout(env_id, fused=True, disturbances="mismatch"), fused)
 
 
 @pytest.mark.parametrize("env_id", rwvtol_gym.ENV_IDS[::2])

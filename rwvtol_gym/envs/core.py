@@ -1,13 +1,14 @@
 """The batched simulation core shared by the single env and the VectorEnv.
 
 :class:`RotorcraftSim` steps N vehicles of one kind on one task in lock-step: action map, RK4 sub-steps,
-observation, reward and termination, over the batch. A nominal step (no disturbances) is ONE compiled call
-(:func:`_control_steps`): per row, the action clip and map, the vehicle's RK4 sub-steps (its ``_control_row``),
-the observation, reward and termination; with disturbances the RK4 sub-steps are the vehicle module's
-``integrate_rows`` and the rest is one compiled pass over the rows (:func:`_step_rows`). Both run the same
-per-row kernels, so a step costs one or a few calls whatever N is. The Gymnasium classes in
-:mod:`rwvtol_gym.envs.rotorcraft_env` and :mod:`rwvtol_gym.envs.vector` are thin shells around it, so a single
-env is exactly a batch of one.
+observation, reward and termination, over the batch. A step without per-step disturbances (nominal, or
+per-episode parameter randomisation alone) is ONE compiled call (:func:`_control_steps`): per row, the action
+clip and map, the vehicle's RK4 sub-steps (its ``_control_row``) on the row's own parameter vector, the
+observation, reward and termination; with wind, impulses, lag, noise or delay the RK4 sub-steps are the vehicle
+module's ``integrate_rows`` (every row in one call, each on its own parameters) and the rest is one compiled
+pass over the rows (:func:`_step_rows`). Both run the same per-row kernels, so a step costs one or a few calls
+whatever N is. The Gymnasium classes in :mod:`rwvtol_gym.envs.rotorcraft_env` and :mod:`rwvtol_gym.envs.vector`
+are thin shells around it, so a single env is exactly a batch of one.
 """
 
 from __future__ import annotations
@@ -423,16 +424,25 @@ class RotorcraftSim:
         if self.disturbances is not None:
             trim_command = self.action_to_command(self.trim_action)
             self.dist = DisturbanceProcess(self.disturbances, spec.name, params, n, self.control_dt, trim_command)
-        # The fused nominal step (one compiled call per env step, see _control_steps): for a vehicle with such a
-        # kernel, without disturbances, and with extra observation blocks that are entries of the state.
+        # The parameter rows the physics integrates: the nominal vector for every row, or under randomisation one
+        # row per episode, ``params_vector`` of its randomised Params (refreshed at each reset, see reset_rows), so
+        # the whole batch still integrates in one compiled call.
+        self._pvec = self.vehicle.params_vector(params)
+        self._randomised = self.dist is not None and self.disturbances.has_randomisation
+        self._param_rows = np.repeat(self._pvec[None], n if self._randomised else 1, axis=0)  # (N or 1, P)
+        # The fused step (one compiled call per env step, see _control_steps): for a vehicle with such a kernel,
+        # without disturbances that act during a step (randomisation acts at reset only: it is the parameter
+        # rows), and with extra observation blocks that are entries of the state.
         self._extras_index = _state_entries(spec, params, probe.shape[-1])
-        self.fused = self.vehicle.__name__ in _CONTROL_STEPS and self.dist is None and self._extras_index is not None
+        self.fused = (
+            self.vehicle.__name__ in _CONTROL_STEPS and self._extras_index is not None
+            and (self.disturbances is None or not self.disturbances.acts_during_steps)
+        )  # fmt: skip
         if self.fused:
             # The kernels are looked up by name at each step, not kept here: a pickled env (SubprocVecEnv) would
             # carry the numba dispatchers otherwise.
             self._kernel_key = self.vehicle.__name__
             self._action_map = np.stack([self._command_mid, self._command_scale, self.trim_action])
-            self._pvec = self.vehicle.params_vector(params)
             self._work_width = max(probe.shape[-1], self.vehicle.INPUT_SIZE, self.action_size, KINEMATICS_SIZE)
             self._obs_base_size = self._obs_high64.shape[0]
 
@@ -529,6 +539,11 @@ class RotorcraftSim:
             # Drawn after the initial state, so the initial states are those of the nominal env.
             rows = np.asarray(rows, dtype=np.int64)
             self.dist.reset_rows(rows, rngs)
+            if self._randomised:
+                # The uncached packing: every draw is new, and would only evict the nominal vectors from the cache.
+                pack = getattr(self.vehicle.params_vector, "__wrapped__", self.vehicle.params_vector)
+                for row in rows:
+                    self._param_rows[row] = pack(self.dist.true_params[row])
             if self.dist.corrupts_observations:
                 kin = self.dist.noisy_kinematics(self.vehicle.kinematics(self.state), rows)
                 obs = _observe_rows(kin, self._extras(), self._reference_rows(), self._obs_high64)
@@ -634,9 +649,9 @@ class RotorcraftSim:
             reason = np.empty(n, dtype=np.int64)
         threads = integrators.PARALLEL_MIN_ROWS
         kernel = _CONTROL_STEPS[self._kernel_key][1 if threads is not None and n >= threads else 0]
-        if not kernel(self.state, action, self.prev_action, self.steps, self._action_map, self._pvec, self.physics_dt,
-                      self.substeps, self._extras_index, ref, self._obs_high64, self._constants, obs, out, reason,
-                      self._diverged, self._work_width):  # fmt: skip
+        if not kernel(self.state, action, self.prev_action, self.steps, self._action_map, self._pvec, self._param_rows,
+                      self.physics_dt, self.substeps, self._extras_index, ref, self._obs_high64, self._constants, obs,
+                      out, reason, self._diverged, self._work_width):  # fmt: skip
             raise ValueError("action must be finite (got NaN or inf)")
         return obs, out, reason
 
@@ -691,23 +706,14 @@ class RotorcraftSim:
         return np.concatenate([obs, self.position_error_integral.astype(np.float32)], axis=1)
 
     def _integrate_disturbed(self, inputs: np.ndarray, external: np.ndarray | None) -> None:
-        """The RK4 sub-steps with an external wrench and, under randomisation, each row's own params."""
-        dist = self.dist
-        if not dist.options.has_randomisation:
-            self.state, self._diverged = self.vehicle.integrate_rows(
-                self.state, inputs, self.params, self.physics_dt, self.substeps, external
-            )
-            return
-        # One compiled call per row (its own parameter vector); rows are independent in the batched call
-        # too, so this equals it bit for bit and a VectorEnv row equals the single env.
-        state = np.empty_like(self.state)
-        diverged = np.empty(self.num_envs, dtype=bool)
-        for i in range(self.num_envs):
-            e = None if external is None else external[i : i + 1]
-            state[i : i + 1], diverged[i : i + 1] = self.vehicle.integrate_rows(
-                self.state[i : i + 1], inputs[i : i + 1], dist.true_params[i], self.physics_dt, self.substeps, e
-            )
-        self.state, self._diverged = state, diverged
+        """The RK4 sub-steps with an external wrench and, under randomisation, each row's own params.
+
+        One compiled call for the batch: row ``i`` integrates with ``_param_rows[i]`` (its episode's randomised
+        ``Params``, packed), the same arithmetic as a one-row call, so a VectorEnv row equals the single env.
+        """
+        self.state, self._diverged = self.vehicle.integrate_rows(
+            self.state, inputs, self._param_rows, self.physics_dt, self.substeps, external
+        )
 
     def observe(self, ref: Reference | None = None) -> np.ndarray:
         """The observation of every row, float32, clipped into the declared bounds (never NaN).
@@ -1010,13 +1016,16 @@ def _step_rows(kin, extras, ref, state, diverged, action, prev_action, trim, hig
 
 
 # ----------------------------------------------------------------------------------------------------------------
-# The fused nominal step: one compiled call per env step for the whole batch. Per row: clip and map the action,
-# the vehicle's control period (command -> inputs -> RK4 sub-steps -> kinematics, its ``_control_row``), the extra
-# observation blocks gathered from the state, then :func:`_step_row`. The vehicle's kernel is a function argument
-# of the inlined loops below, so each vehicle has its own cached wrappers naming it as a global (see the note in
-# rwvtol_gym/integrators.py). numba caches by source file (its contents): after editing a vehicle kernel, delete
-# this file's cached index (rwvtol_gym/envs/__pycache__/core.*.nbi) too, or its wrappers keep the old kernel;
-# tests/test_compiled.py and tests/test_fused_step.py catch a stale cache that changes the numbers.
+# The fused step: one compiled call per env step for the whole batch. Per row: clip and map the action, the
+# vehicle's control period (command -> inputs -> RK4 sub-steps -> kinematics, its ``_control_row``), the extra
+# observation blocks gathered from the state, then :func:`_step_row`. The physics of row ``i`` runs on its own
+# parameter row, ``prows[i]`` of an ``(N, P)`` array (per-episode randomisation) or the one row of a ``(1, P)``
+# array (every row nominal); the command maps to inputs with the nominal vector ``pcmd`` either way, as on the
+# general path. The vehicle's kernel is a function argument of the inlined loops below, so each vehicle has its
+# own cached wrappers naming it as a global (see the note in rwvtol_gym/integrators.py). numba caches by source
+# file (its contents): after editing a vehicle kernel, delete this file's cached index
+# (rwvtol_gym/envs/__pycache__/core.*.nbi) too, or its wrappers keep the old kernel; tests/test_compiled.py and
+# tests/test_fused_step.py catch a stale cache that changes the numbers.
 
 #: Scratch rows per vehicle row of :func:`_control_step_row`: the control period's, then the clipped action,
 #: the command, the kinematics and the extra observation blocks.
@@ -1033,8 +1042,8 @@ def _actions_finite(action):
 
 
 @njit(inline="always", error_model="numpy")
-def _control_step_row(control_row, i, state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index,
-                      ref, high, c, obs, out, reason, diverged, work):  # fmt: skip
+def _control_step_row(control_row, i, state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps,
+                      extras_index, ref, high, c, obs, out, reason, diverged, work):  # fmt: skip
     """One env step of row ``i`` in place (state, previous action, step count, divergence flag)."""
     n_act = action.shape[1]
     a = work[CONTROL_WORK_ROWS, :n_act]
@@ -1046,7 +1055,7 @@ def _control_step_row(control_row, i, state, action, prev_action, steps, amap, p
         a[j] = v
         command[j] = amap[0, j] + amap[1, j] * v  # mid + scale·a, as _clip_actions
     x = state[i]
-    d = control_row(x, command, pvec, dt, n_steps, work, kin)
+    d = control_row(x, command, pcmd, prows[i] if prows.shape[0] > 1 else prows[0], dt, n_steps, work, kin)
     diverged[i] = d
     for j in range(extras_index.shape[0]):
         extra[j] = x[extras_index[j]]
@@ -1057,8 +1066,8 @@ def _control_step_row(control_row, i, state, action, prev_action, steps, amap, p
 
 
 @njit(inline="always", error_model="numpy")
-def _control_steps(control_row, state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref, high,
-                   c, obs, out, reason, diverged, width):  # fmt: skip
+def _control_steps(control_row, state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps, extras_index,
+                   ref, high, c, obs, out, reason, diverged, width):  # fmt: skip
     """Every row's env step, serially; ``False`` (and nothing changed) if an action is not finite.
 
     Args:
@@ -1066,7 +1075,9 @@ def _control_steps(control_row, state, action, prev_action, steps, amap, pvec, d
             ``(N,)`` updated in place.
         action: ``(N, k)`` actions (float32 or float64), clipped to [-1, 1] here.
         amap: ``(3, k)``: the command's mid-points, half-widths and the trim action.
-        pvec: The vehicle's parameter vector; ``dt``, ``n_steps``: the RK4 sub-steps.
+        pcmd: The nominal parameter vector, which maps the command to the model inputs.
+        prows: The parameter rows the physics integrates: ``(N, P)``, one per row, or ``(1, P)`` for all.
+        dt, n_steps: The RK4 sub-steps.
         extras_index: State entries that form the extra observation blocks.
         ref: ``(N, 33)`` packed reference at the new time; ``high``, ``c``: as :func:`_step_row`.
         obs, out, reason: Outputs ``(N, obs)`` float32, ``(9, N)``, ``(N,)`` (see :func:`_step_rows`).
@@ -1076,67 +1087,67 @@ def _control_steps(control_row, state, action, prev_action, steps, amap, pvec, d
         return False
     work = np.empty((_STEP_WORK_ROWS, width))
     for i in range(state.shape[0]):
-        _control_step_row(control_row, i, state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index,
-                          ref, high, c, obs, out, reason, diverged, work)  # fmt: skip
+        _control_step_row(control_row, i, state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps,
+                          extras_index, ref, high, c, obs, out, reason, diverged, work)  # fmt: skip
     return True
 
 
 @row_loop
-def _control_steps_helicopter(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref, high, c,
-                              obs, out, reason, diverged, width):  # fmt: skip
-    return _control_steps(_helicopter_control_row, state, action, prev_action, steps, amap, pvec, dt, n_steps,
+def _control_steps_helicopter(state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps, extras_index, ref,
+                              high, c, obs, out, reason, diverged, width):  # fmt: skip
+    return _control_steps(_helicopter_control_row, state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps,
                           extras_index, ref, high, c, obs, out, reason, diverged, width)  # fmt: skip
 
 
 @row_loop
-def _control_steps_hexacopter(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref, high, c,
-                              obs, out, reason, diverged, width):  # fmt: skip
-    return _control_steps(_hexacopter_control_row, state, action, prev_action, steps, amap, pvec, dt, n_steps,
+def _control_steps_hexacopter(state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps, extras_index, ref,
+                              high, c, obs, out, reason, diverged, width):  # fmt: skip
+    return _control_steps(_hexacopter_control_row, state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps,
                           extras_index, ref, high, c, obs, out, reason, diverged, width)  # fmt: skip
 
 
 @row_loop
-def _control_steps_tiltquad(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref, high, c,
-                            obs, out, reason, diverged, width):  # fmt: skip
-    return _control_steps(_tiltquad_control_row, state, action, prev_action, steps, amap, pvec, dt, n_steps,
+def _control_steps_tiltquad(state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps, extras_index, ref,
+                            high, c, obs, out, reason, diverged, width):  # fmt: skip
+    return _control_steps(_tiltquad_control_row, state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps,
                           extras_index, ref, high, c, obs, out, reason, diverged, width)  # fmt: skip
 
 
 # The prange twins (from integrators.PARALLEL_MIN_ROWS rows): the same row kernel, so each row equals the serial
 # loop's bit for bit. A prange loop cannot be inlined from a generic function, hence the loop in each wrapper.
 @njit(cache=True, parallel=True, error_model="numpy")
-def _control_steps_parallel_helicopter(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref,
-                                       high, c, obs, out, reason, diverged, width):  # fmt: skip
+def _control_steps_parallel_helicopter(state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps,
+                                       extras_index, ref, high, c, obs, out, reason, diverged, width):  # fmt: skip
     if not _actions_finite(action):
         return False
     work = np.empty((state.shape[0], _STEP_WORK_ROWS, width))
     for i in prange(state.shape[0]):
-        _control_step_row(_helicopter_control_row, i, state, action, prev_action, steps, amap, pvec, dt, n_steps,
-                          extras_index, ref, high, c, obs, out, reason, diverged, work[i])  # fmt: skip
+        _control_step_row(_helicopter_control_row, i, state, action, prev_action, steps, amap, pcmd, prows, dt,
+                          n_steps, extras_index, ref, high, c, obs, out, reason, diverged, work[i])  # fmt: skip
     return True
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _control_steps_parallel_hexacopter(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref,
-                                       high, c, obs, out, reason, diverged, width):  # fmt: skip
+def _control_steps_parallel_hexacopter(state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps,
+                                       extras_index, ref, high, c, obs, out, reason, diverged, width):  # fmt: skip
     if not _actions_finite(action):
         return False
     work = np.empty((state.shape[0], _STEP_WORK_ROWS, width))
     for i in prange(state.shape[0]):
-        _control_step_row(_hexacopter_control_row, i, state, action, prev_action, steps, amap, pvec, dt, n_steps,
-                          extras_index, ref, high, c, obs, out, reason, diverged, work[i])  # fmt: skip
+        _control_step_row(_hexacopter_control_row, i, state, action, prev_action, steps, amap, pcmd, prows, dt,
+                          n_steps, extras_index, ref, high, c, obs, out, reason, diverged, work[i])  # fmt: skip
     return True
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _control_steps_parallel_tiltquad(state, action, prev_action, steps, amap, pvec, dt, n_steps, extras_index, ref,
-                                     high, c, obs, out, reason, diverged, width):  # fmt: skip
+def _control_steps_parallel_tiltquad(state, action, prev_action, steps, amap, pcmd, prows, dt, n_steps,
+                                     extras_index, ref, high, c, obs, out, reason, diverged, width):  # fmt: skip
     if not _actions_finite(action):
         return False
     work = np.empty((state.shape[0], _STEP_WORK_ROWS, width))
     for i in prange(state.shape[0]):
-        _control_step_row(_tiltquad_control_row, i, state, action, prev_action, steps, amap, pvec, dt, n_steps,
-                          extras_index, ref, high, c, obs, out, reason, diverged, work[i])  # fmt: skip
+        _control_step_row(_tiltquad_control_row, i, state, action, prev_action, steps, amap, pcmd, prows, dt,
+                          n_steps, extras_index, ref, high, c, obs, out, reason, diverged, work[i])  # fmt: skip
     return True
 
 

@@ -7,7 +7,8 @@ Every module provides the same interface (see ``helicopter``, ``hexacopter``, ``
     derivative(state, inputs, params, external=None) -> state_dot   # batch-first, pure
     project(state) -> state                             # attitude re-orthonormalisation
     integrate_rows(state, inputs, params, dt, n_steps, external=None) -> (state, diverged)
-                                                        # compiled RK4 + project, the envs' hot path
+                                                        # compiled RK4 + project, the envs' hot path; params
+                                                        # may be per-row vectors (N, P) of params_vector
     make_state(position, velocity, rotation, body_rates, params, **extras) -> state
     position(state), velocity(state), rotation(state), body_rates(state)   # world p, world v, R, ω
     kinematics(state) -> (..., 18)                      # (p, v, R row-major, ω) in one compiled pass
@@ -24,6 +25,7 @@ Every module provides the same interface (see ``helicopter``, ``hexacopter``, ``
 Each model's equations are written once, as numba-compiled kernels over one vehicle (a state row, an input row,
 the packed parameters); ``derivative`` and the other batch-first functions are thin wrappers over compiled loops
 across rows (see :mod:`rwvtol_gym.integrators`). For the envs' fused step each module also has the compiled
-``_control_row(x, command, p, dt, n_steps, work, kin)``: one control period of one row (``command_to_inputs``,
-the RK4 sub-steps with ``project``, ``kinematics``) from the same kernels (:func:`rwvtol_gym.integrators.control_row`).
+``_control_row(x, command, pc, p, dt, n_steps, work, kin)``: one control period of one row (``command_to_inputs``
+with the nominal vector ``pc``, the RK4 sub-steps with ``project`` on the row's own vector ``p``, ``kinematics``)
+from the same kernels (:func:`rwvtol_gym.integrators.control_row`).
 """

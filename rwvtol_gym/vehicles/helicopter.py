@@ -107,6 +107,7 @@ from rwvtol_gym.integrators import (
     evaluate_compiled,
     integrate_compiled,
     map_rows,
+    params_rows,
     rk4_row,
     rk4_rows,
     row_kernel,
@@ -440,6 +441,7 @@ def project(state: np.ndarray) -> np.ndarray:
 # wrappers over compiled row loops. Parameters reach the kernels as one packed float64 vector.
 (_M, _JX, _JY, _JZ, _XM, _YM, _ZM, _XT, _ZT, _QD, _DH, _W, _REACT, _SPIN, _OMEGA, _RADIUS, _RHO, _AREA, _SIGMA,
  _CD0, _INDUCED_DENOMINATOR, _PROFILE_POWER) = range(22)  # fmt: skip
+_PVEC_SIZE = 22
 
 
 @functools.lru_cache(maxsize=64)
@@ -565,9 +567,10 @@ def _command_to_inputs_row(command: np.ndarray, p: np.ndarray, out: np.ndarray) 
 
 
 @row_kernel
-def _control_row(x, command, p, dt, n_steps, work, kin):
-    # One control period of one row for the env's fused step (rwvtol_gym.envs.core._control_steps).
-    return control_row(_derivative_row, _project_row, _command_to_inputs_row, _kinematics_row, x, command, p, dt,
+def _control_row(x, command, pc, p, dt, n_steps, work, kin):
+    # One control period of one row for the env's fused step (rwvtol_gym.envs.core._control_steps): the command
+    # mapped with the nominal vector pc, the physics on the row's own p.
+    return control_row(_derivative_row, _project_row, _command_to_inputs_row, _kinematics_row, x, command, pc, p, dt,
                        n_steps, work, kin)  # fmt: skip
 
 
@@ -598,7 +601,8 @@ def _integrate_parallel(x, u, e, has_e, p, dt, n_steps, diverged):
     for i in prange(x.shape[0]):
         ui = u[i] if u.shape[0] > 1 else u[0]
         ei = e[i] if e.shape[0] > 1 else e[0]
-        diverged[i] = rk4_row(_derivative_row, _project_row, x[i], ui, ei, has_e, p, dt, n_steps, work[i])
+        pi = p[i] if p.shape[0] > 1 else p[0]
+        diverged[i] = rk4_row(_derivative_row, _project_row, x[i], ui, ei, has_e, pi, dt, n_steps, work[i])
 
 
 @row_kernel
@@ -679,7 +683,7 @@ def derivative(state: np.ndarray, inputs: np.ndarray, params: Params, external: 
 def integrate_rows(
     state: np.ndarray,
     inputs: np.ndarray,
-    params: Params,
+    params: Params | np.ndarray,
     dt: float,
     n_steps: int = 1,
     external: np.ndarray | None = None,
@@ -692,7 +696,9 @@ def integrate_rows(
     Args:
         state: States ``(N, 18)`` or ``(18,)``.
         inputs: Inputs ``(N, 4)`` or ``(4,)``.
-        params: Helicopter parameters.
+        params: Helicopter parameters, or per-row parameter vectors ``(N, P)`` (rows of
+            :func:`params_vector`, e.g. of each episode's randomised ``Params``), integrated in the same one
+            compiled call.
         dt: Step (s).
         n_steps: Number of steps.
         external: External wrench ``(N, 6)`` or ``(6,)`` as in :func:`derivative`, or ``None``.
@@ -701,8 +707,9 @@ def integrate_rows(
         ``(state, diverged)``.
     """
     return integrate_compiled(
-        _integrate_serial, _integrate_parallel, state, inputs, params_vector(params), dt, n_steps, external
-    )
+        _integrate_serial, _integrate_parallel, state, inputs, params_rows(params, params_vector, _PVEC_SIZE), dt,
+        n_steps, external,
+    )  # fmt: skip
 
 
 # ----- hover trim -----

@@ -93,6 +93,7 @@ from rwvtol_gym.integrators import (
     evaluate_compiled,
     integrate_compiled,
     map_rows,
+    params_rows,
     rk4_row,
     rk4_rows,
     row_kernel,
@@ -476,9 +477,10 @@ def _command_to_inputs_row(command: np.ndarray, p: np.ndarray, out: np.ndarray) 
 
 
 @row_kernel
-def _control_row(x, command, p, dt, n_steps, work, kin):
-    # One control period of one row for the env's fused step (rwvtol_gym.envs.core._control_steps).
-    return control_row(_derivative_row, _project_row, _command_to_inputs_row, _kinematics_row, x, command, p, dt,
+def _control_row(x, command, pc, p, dt, n_steps, work, kin):
+    # One control period of one row for the env's fused step (rwvtol_gym.envs.core._control_steps): the command
+    # mapped with the nominal vector pc, the physics on the row's own p.
+    return control_row(_derivative_row, _project_row, _command_to_inputs_row, _kinematics_row, x, command, pc, p, dt,
                        n_steps, work, kin)  # fmt: skip
 
 
@@ -493,15 +495,22 @@ def _integrate_parallel(x, u, e, has_e, p, dt, n_steps, diverged):
     for i in prange(x.shape[0]):
         ui = u[i] if u.shape[0] > 1 else u[0]
         ei = e[i] if e.shape[0] > 1 else e[0]
-        diverged[i] = rk4_row(_derivative_row, _project_row, x[i], ui, ei, has_e, p, dt, n_steps, work[i])
+        pi = p[i] if p.shape[0] > 1 else p[0]
+        diverged[i] = rk4_row(_derivative_row, _project_row, x[i], ui, ei, has_e, pi, dt, n_steps, work[i])
 
 
-def _check_state_size(x: np.ndarray, params: Params) -> int:
-    n = state_size(params)
+def _check_state_size(x: np.ndarray, params: Params | np.ndarray) -> int:
+    if isinstance(params, np.ndarray):  # per-row parameter vectors: every row must have the state's lag flag
+        lag = np.asarray(params)[..., _LAG] != 0.0
+        if lag.size and not np.all(lag == lag.flat[0]):
+            raise ValueError("per-row params must agree on the motor lag (it sets the state's length)")
+        has_lag = bool(lag.flat[0]) if lag.size else False
+    else:
+        has_lag = params.has_motor_lag
+    n = STATE_SIZE + (ROTOR_STATE_SIZE if has_lag else 0)
     if np.shape(x)[-1:] != (n,):
         got = np.shape(x)[-1] if np.ndim(x) else "a scalar"
-        raise ValueError(f"state must have {n} entries for these params (motor lag: {params.has_motor_lag}), "
-                         f"got {got}")  # fmt: skip
+        raise ValueError(f"state must have {n} entries for these params (motor lag: {has_lag}), got {got}")
     return n
 
 
@@ -528,7 +537,7 @@ def derivative(state: np.ndarray, inputs: np.ndarray, params: Params, external: 
 def integrate_rows(
     state: np.ndarray,
     inputs: np.ndarray,
-    params: Params,
+    params: Params | np.ndarray,
     dt: float,
     n_steps: int = 1,
     external: np.ndarray | None = None,
@@ -541,7 +550,8 @@ def integrate_rows(
     Args:
         state: States ``(N, state_size(params))`` or one state.
         inputs: Inputs ``(N, 6)`` or ``(6,)``.
-        params: The vehicle.
+        params: The vehicle, or per-row parameter vectors ``(N, P)`` (rows of :func:`params_vector`, e.g. of
+            each episode's randomised ``Params``), integrated in the same one compiled call.
         dt: Step (s).
         n_steps: Number of steps.
         external: External wrench ``(N, 6)`` or ``(6,)`` as in :func:`derivative`, or ``None``.
@@ -549,10 +559,9 @@ def integrate_rows(
     Returns:
         ``(state, diverged)``.
     """
+    pvecs = params_rows(params, params_vector, _PVEC_SIZE)
     _check_state_size(state, params)
-    return integrate_compiled(
-        _integrate_serial, _integrate_parallel, state, inputs, params_vector(params), dt, n_steps, external
-    )
+    return integrate_compiled(_integrate_serial, _integrate_parallel, state, inputs, pvecs, dt, n_steps, external)
 
 
 def project(state: np.ndarray) -> np.ndarray:

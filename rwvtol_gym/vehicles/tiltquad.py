@@ -84,6 +84,7 @@ from rwvtol_gym.integrators import (
     evaluate_compiled,
     integrate_compiled,
     map_rows,
+    params_rows,
     rk4_row,
     rk4_rows,
     row_kernel,
@@ -289,6 +290,7 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 (_MASS, _GRAV, _IXX, _IYY, _IZZ, _ARM, _KF, _KM, _TILT_LIMIT) = range(9)
 #: Where the command bounds of :func:`command_bounds` start in the vector (low, then high; 8 entries each).
 _CMD_LOW, _CMD_HIGH = 9, 9 + INPUT_SIZE
+_PVEC_SIZE = 9 + 2 * INPUT_SIZE
 #: Columns of Rz_i for the kernels: Rz_i e1 = (cos θ_i, sin θ_i, 0) and Rz_i e2 = (−sin θ_i, cos θ_i, 0), from
 #: the same ``_ARM_ROTATIONS`` (so cos(π/2) is the same rounded 6e−17 everywhere).
 _ARM_E1 = np.ascontiguousarray(_ARM_ROTATIONS[:, :, 0])
@@ -568,9 +570,10 @@ def _derivative_rows(x, u, e, has_e, p, out):
 
 
 @row_kernel
-def _control_row(x, command, p, dt, n_steps, work, kin):
-    # One control period of one row for the env's fused step (rwvtol_gym.envs.core._control_steps).
-    return control_row(_derivative_row, _project_row, _command_to_inputs_row, _kinematics_row, x, command, p, dt,
+def _control_row(x, command, pc, p, dt, n_steps, work, kin):
+    # One control period of one row for the env's fused step (rwvtol_gym.envs.core._control_steps): the command
+    # mapped with the nominal vector pc, the physics on the row's own p.
+    return control_row(_derivative_row, _project_row, _command_to_inputs_row, _kinematics_row, x, command, pc, p, dt,
                        n_steps, work, kin)  # fmt: skip
 
 
@@ -585,7 +588,8 @@ def _integrate_parallel(x, u, e, has_e, p, dt, n_steps, diverged):
     for i in prange(x.shape[0]):
         ui = u[i] if u.shape[0] > 1 else u[0]
         ei = e[i] if e.shape[0] > 1 else e[0]
-        diverged[i] = rk4_row(_derivative_row, _project_row, x[i], ui, ei, has_e, p, dt, n_steps, work[i])
+        pi = p[i] if p.shape[0] > 1 else p[0]
+        diverged[i] = rk4_row(_derivative_row, _project_row, x[i], ui, ei, has_e, pi, dt, n_steps, work[i])
 
 
 def derivative(state: np.ndarray, inputs: np.ndarray, params: Params, external: np.ndarray | None = None) -> np.ndarray:
@@ -608,7 +612,7 @@ def derivative(state: np.ndarray, inputs: np.ndarray, params: Params, external: 
 def integrate_rows(
     state: np.ndarray,
     inputs: np.ndarray,
-    params: Params,
+    params: Params | np.ndarray,
     dt: float,
     n_steps: int = 1,
     external: np.ndarray | None = None,
@@ -621,7 +625,9 @@ def integrate_rows(
     Args:
         state: States ``(N, 22)`` or ``(22,)``.
         inputs: Inputs ``(N, 8)`` or ``(8,)``.
-        params: Vehicle parameters.
+        params: Vehicle parameters, or per-row parameter vectors ``(N, P)`` (rows of
+            :func:`params_vector`, e.g. of each episode's randomised ``Params``), integrated in the same one
+            compiled call.
         dt: Step (s).
         n_steps: Number of steps.
         external: External wrench ``(N, 6)`` or ``(6,)`` as in :func:`derivative`, or ``None``.
@@ -630,8 +636,9 @@ def integrate_rows(
         ``(state, diverged)``.
     """
     return integrate_compiled(
-        _integrate_serial, _integrate_parallel, state, inputs, params_vector(params), dt, n_steps, external
-    )
+        _integrate_serial, _integrate_parallel, state, inputs, params_rows(params, params_vector, _PVEC_SIZE), dt,
+        n_steps, external,
+    )  # fmt: skip
 
 
 def project(state: np.ndarray) -> np.ndarray:
