@@ -30,6 +30,7 @@ import numpy as np
 import rwvtol_gym
 from rwvtol_gym.evaluate import json_text
 from rwvtol_gym.evaluation import (
+    BENCHMARK_SEED,
     STRICT_ATTITUDE,
     STRICT_POSITION,
     SUCCESS_ATTITUDE,
@@ -42,10 +43,6 @@ from rwvtol_gym.policies import AGENTS_DIR, policies_for, single_threaded_torch
 from rwvtol_gym.statistics import SeedSummary, summarize
 from rwvtol_gym.tables import fmt, fmt_interval, update_readme
 
-#: Reset seeds of the benchmark episodes start here: disjoint from the training seeds (0..4, whose vectorised
-#: training envs reset rows with seed + row), from train.py's own evaluation (10000..) and from the snapshot
-#: selection's held-out episodes (20000..). The robustness benchmark uses the same seeds.
-BENCHMARK_SEED = 50_000
 #: The per-seed scores summarised across training seeds: (aggregate key, label, higher is better, percent).
 SEED_METRICS = (
     ("success_rate", "success", True, True),

@@ -99,10 +99,11 @@ def record_video(
         name_prefix=env_id.replace("/", "-"),
     )
     obs, _ = env.reset(seed=seed)
-    start = True
+    start, state = True, None
     done = False
     while not done:
-        action, _ = policy.predict(obs[None], episode_start=[start], deterministic=True)
+        # the state carried, as in the harness: a policy with memory flies the video as it is scored
+        action, state = policy.predict(obs[None], state=state, episode_start=[start], deterministic=True)
         start = False
         obs, _, terminated, truncated, _ = env.step(action[0])
         done = terminated or truncated

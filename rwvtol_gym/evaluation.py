@@ -4,6 +4,11 @@ A policy is anything with SB3's ``predict(observation, state=None, episode_start
 :func:`evaluate` runs it on the episodes of a fixed list of seeds, all in one natively batched VectorEnv
 (row ``i`` reset with ``seeds[i]``, which equals a single env reset with that seed — tested), so every policy
 sees identical initial states and references. Metrics are computed from the per-step ``info`` of the env.
+
+Policies with memory (an observation history, an LSTM) get it carried as SB3's ``evaluate_policy`` carries it:
+the state each ``predict`` returns goes into the next call, and ``episode_start`` is true for a row exactly
+when its observation is the first of an episode (every row at the first step; a row again once the env has
+reset it after its episode ended), so each episode starts from a fresh memory.
 """
 
 from __future__ import annotations
@@ -18,6 +23,10 @@ import numpy as np
 
 import rwvtol_gym  # noqa: F401  (registers the ids)
 
+#: Reset seeds of the benchmark episodes (nominal and robustness) start here: disjoint from the training seeds
+#: (0..4, whose vectorised training envs reset rows with seed + row), from train.py's own evaluation (10000..)
+#: and from the snapshot selection's held-out episodes (20000..).
+BENCHMARK_SEED = 50_000
 # An episode counts as a success if it ends without termination and, averaged over its last second, the
 # position error is below SUCCESS_POSITION (m) and the attitude error below SUCCESS_ATTITUDE (rad).
 SUCCESS_POSITION = 0.1
@@ -157,8 +166,9 @@ def evaluate(
     """Run ``policy`` for one episode per seed and return the per-episode metrics.
 
     Args:
-        policy: Anything with SB3's ``predict``; it receives batched observations ``(len(seeds), obs_dim)``
-            and ``episode_start`` flags, exactly as an SB3 agent would.
+        policy: Anything with SB3's ``predict``; it receives batched observations ``(len(seeds), obs_dim)``,
+            the state its previous call returned (``None`` at the first) and per-row ``episode_start`` flags,
+            exactly as an SB3 agent would.
         env_id: A registered ``rwvtol/*`` id.
         seeds: One reset seed per episode; the same seeds give every policy the same episodes.
         env_kwargs: Keyword arguments for the env (e.g. ``params``).
@@ -186,12 +196,17 @@ def evaluate(
     length = np.zeros(n, dtype=int)
     reasons = [""] * n
     active = np.ones(n, dtype=bool)
+    state: Any = None
     episode_start = np.ones(n, dtype=bool)
+    done = np.zeros(n, dtype=bool)
     for k in range(max_steps):
-        action, _ = policy.predict(obs, state=None, episode_start=episode_start, deterministic=deterministic)
+        action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
         action = np.asarray(action, dtype=np.float32).reshape(n, -1)
         obs, reward, terminated, truncated, info = envs.step(action)
-        episode_start = np.zeros(n, dtype=bool)
+        # NEXT_STEP autoreset (the env's default): the step after a row's episode ends resets that row, so its
+        # observation is a new episode's first. Rows that ended are not scored any more; the flag keeps their
+        # memory per episode all the same, as SB3's evaluate_policy does.
+        episode_start, done = done, terminated | truncated
         rewards[k], pos_err[k], att_err[k], actions[k] = reward, info["position_error"], info["attitude_error"], action
         length[active] += 1
         for i in np.flatnonzero(active & terminated):

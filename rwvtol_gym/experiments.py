@@ -71,7 +71,6 @@ import tempfile
 import threading
 import time
 import traceback
-import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -85,6 +84,7 @@ from rwvtol_gym.training import (
     ACTIVATIONS,
     ALGO_KWARGS,
     ALGOS,
+    DEFAULT_EVAL_FREQ,
     RUN_KEYS,
     SELECTION_DIR,
     Selection,
@@ -93,6 +93,7 @@ from rwvtol_gym.training import (
     latest_checkpoint,
     learning_rate,
     load_hyperparams,
+    model_timesteps,
     train,
     trained_timesteps,
     write_evaluation,
@@ -216,8 +217,10 @@ class RunSpec:
             "policy": hp.get("policy", "MlpPolicy"),
             "hyperparams": {k: v for k, v in hp.items() if k not in RUN_KEYS},
             "curriculum": hp.get("curriculum"),
-            # train() stores the parsed entry (``true`` becomes its default episode count)
-            "select_best": asdict(sel) if (sel := Selection.from_hyperparams(hp.get("select_best"))) else None,
+            # train() stores the parsed entry (``true`` becomes its default episode count) and the interval
+            "select_best": sel.record(hp.get("eval_freq", DEFAULT_EVAL_FREQ))
+            if (sel := Selection.from_hyperparams(hp.get("select_best")))
+            else None,
         }
         return yaml.safe_load(yaml.safe_dump(config))
 
@@ -463,15 +466,6 @@ def _load_tune(raw: Any, algorithms: dict[str, tuple[str, Path]], base: Path, ro
 # ----------------------------------------------------------------------------------------------- run state
 
 
-def _model_timesteps(model_zip: Path) -> int | None:
-    """The step count saved in an SB3 model file (its JSON ``data`` member), without loading torch."""
-    try:
-        with zipfile.ZipFile(model_zip) as zf:
-            return int(json.loads(zf.read("data"))["num_timesteps"])
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
-        return None
-
-
 def _sb3_default(algo: str, name: str) -> Any:
     """The SB3 constructor's default of a hyperparameter (``inspect.Parameter.empty`` where it has none)."""
     parameter = inspect.signature(algo_class(algo).__init__).parameters.get(name)
@@ -527,7 +521,7 @@ def inspect_run(spec: RunSpec, run_dir: Path) -> tuple[str, str]:
     diff = config_differences(spec, run_dir)
     if diff:
         return "mismatch", "; ".join(diff)
-    steps = _model_timesteps(run_dir / "model.zip") if (run_dir / "model.zip").is_file() else None
+    steps = model_timesteps(run_dir / "model.zip") if (run_dir / "model.zip").is_file() else None
     # a run that ships its best snapshot (select_best) has a model.zip of fewer steps than it trained
     trained = steps is not None and (trained_timesteps(run_dir) or 0) >= spec.timesteps
     if trained:
@@ -688,11 +682,19 @@ def execute_run(job: RunJob, report: Callable[[str, int | None, str], None] | No
     if record is not None:
         result.success_rate = record["aggregate"]["success_rate"]
         result.episodes = len(record["seeds"])
-        result.timesteps = record["timesteps"]
+        result.timesteps = trained_timesteps(run_dir)  # a selected snapshot's record has its own, earlier step
     if scratch is not None:
         result.archive = _pack(run_dir)
         shutil.rmtree(scratch, ignore_errors=True)
     return result
+
+
+def _rewrite_card(run_dir: Path) -> None:
+    """Regenerate the model card of a run sent back from a scratch directory (it names the run's path)."""
+    from rwvtol_gym.hub import CARD, model_card, read_run
+
+    if (run_dir / "evaluation.json").is_file():
+        (run_dir / CARD).write_text(model_card(read_run(run_dir)))
 
 
 def prune_run(run_dir: Path) -> None:
@@ -712,9 +714,9 @@ def _result_of_finished(spec: RunSpec, run_dir: Path) -> RunResult:
         record = json.loads((run_dir / "evaluation.json").read_text())
         result.success_rate = record["aggregate"]["success_rate"]
         result.episodes = len(record["seeds"])
-        result.timesteps = record["timesteps"]
     except (OSError, ValueError, KeyError):
-        result.timesteps = _model_timesteps(run_dir / "model.zip")
+        pass
+    result.timesteps = trained_timesteps(run_dir)
     return result
 
 
@@ -984,7 +986,7 @@ def tune_trial(sample: dict[str, Any], tune_spec: TuneSpec, cpus: int) -> None:
         if found is None:
             continue
         model, norm = found
-        steps = _model_timesteps(model) or 0
+        steps = model_timesteps(model) or 0
         normalized = spec.hyperparams.get("normalize", True)
         if steps in scored or steps >= spec.timesteps or (normalized and norm is None) or not thread.is_alive():
             continue
@@ -1264,6 +1266,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             if result.archive is not None:
                 _unpack(result.archive, grid.out / result.run)
                 result.archive = None
+                _rewrite_card(grid.out / result.run)
             results[result.run] = result
             view.finish(result)
 

@@ -98,8 +98,17 @@ class Run:
 
     @property
     def algo(self) -> str:
-        """SB3's algorithm class name (``PPO``, ``SAC``, ``TD3``)."""
-        return str(self.config["algo"]).upper()
+        """The algorithm's class name (``PPO``, ``SAC``, ``TD3``, ``TQC``, ``CrossQ``, ``RecurrentPPO``)."""
+        from rwvtol_gym.training import algo_class
+
+        return algo_class(str(self.config["algo"])).__name__
+
+    @property
+    def algo_package(self) -> str:
+        """The package that holds the algorithm: ``stable_baselines3`` or ``sb3_contrib``."""
+        from rwvtol_gym.training import algo_class
+
+        return algo_class(str(self.config["algo"])).__module__.split(".")[0]
 
     @property
     def seed(self) -> int:
@@ -329,7 +338,7 @@ def _usage_section(run: Run, layout: str) -> list[str]:
         code = [
             "import yaml",
             "from huggingface_sb3 import load_from_hub",
-            f"from stable_baselines3 import {algo}",
+            f"from {run.algo_package} import {algo}",
             "from stable_baselines3.common.vec_env import VecNormalize",
             "from rwvtol_gym.envs.sb3 import make_sb3_vec_env",
             "",
@@ -374,7 +383,7 @@ def _usage_section(run: Run, layout: str) -> list[str]:
     )
     plain = [
         "import yaml",
-        f"from stable_baselines3 import {algo}",
+        f"from {run.algo_package} import {algo}",
         "from stable_baselines3.common.vec_env import VecNormalize",
         "from rwvtol_gym.envs.sb3 import make_sb3_vec_env",
         "from rwvtol_gym.policies import AGENTS_DIR",

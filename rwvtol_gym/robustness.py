@@ -34,10 +34,10 @@ import numpy as np
 
 import rwvtol_gym
 from rwvtol_gym import moonshot
-from rwvtol_gym.benchmark import BENCHMARK_SEED
 from rwvtol_gym.disturbances import CONDITIONS
 from rwvtol_gym.evaluate import json_text
 from rwvtol_gym.evaluation import (
+    BENCHMARK_SEED,
     STRICT_ATTITUDE,
     STRICT_POSITION,
     SUCCESS_ATTITUDE,

@@ -63,11 +63,14 @@ import numpy as np
 import yaml
 
 import rwvtol_gym  # noqa: F401  (registers the ids)
+from rwvtol_gym.history import HistoryState, stack_observations
 
 # SB3's PPO, SAC and TD3, and SB3-contrib's TQC (SAC with a distributional critic that drops the top quantiles:
 # less over-estimation) and CrossQ (SAC with batch-normalised critics and no target network: high
-# sample efficiency at one gradient step per env step).
-ALGOS = ("ppo", "sac", "td3", "tqc", "crossq")
+# sample efficiency at one gradient step per env step), and SB3-contrib's RecurrentPPO (PPO with an LSTM
+# policy, ``MlpLstmPolicy`` by default: memory that can infer the airframe it flies; the harness carries its
+# state per episode).
+ALGOS = ("ppo", "sac", "td3", "tqc", "crossq", "recurrentppo")
 
 # Hyperparameter names accepted per algorithm (passed to the SB3 constructor), mapped explicitly: no eval.
 _COMMON = {"learning_rate", "gamma", "policy_kwargs", "verbose", "seed", "device"}
@@ -89,6 +92,8 @@ ALGO_KWARGS = {
     | {"buffer_size", "learning_starts", "batch_size", "train_freq", "gradient_steps", "ent_coef"}
     | {"target_entropy", "policy_delay"},
 }
+# RecurrentPPO takes PPO's arguments (its LSTM sizes go in policy_kwargs: lstm_hidden_size, n_lstm_layers, ...)
+ALGO_KWARGS["recurrentppo"] = set(ALGO_KWARGS["ppo"])
 # Run settings that are not SB3 constructor arguments.
 RUN_KEYS = {
     "n_timesteps",
@@ -101,6 +106,9 @@ RUN_KEYS = {
     "env_kwargs",
     "curriculum",
     "select_best",
+    # K > 1: the agent acts on its last K observations, VecFrameStack(VecNormalize(venv), K) in training (see
+    # :func:`train`) and a per-episode stack kept by :class:`AgentPolicy` outside it
+    "frame_stack",
 }
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
 
@@ -205,8 +213,10 @@ class Curriculum:
         return InitialStateCurriculum()
 
 
+#: Steps between evaluations where the recipe sets no ``eval_freq``.
+DEFAULT_EVAL_FREQ = 20_000
 #: First reset seed of the held-out episodes that choose the shipped snapshot (``select_best``): disjoint from
-#: the final record's (10000..) and the benchmark's (:data:`rwvtol_gym.benchmark.BENCHMARK_SEED`, 50000..).
+#: the final record's (10000..) and the benchmark's (:data:`rwvtol_gym.evaluation.BENCHMARK_SEED`, 50000..).
 SELECTION_SEED = 20_000
 #: Where a run keeps its best snapshot so far (``selection/steps_<N>/``) and, at the end, its record.
 SELECTION_DIR, SELECTION_RECORD = "selection", "selection.json"
@@ -250,6 +260,10 @@ class Selection:
             raise ValueError(f"select_best must be true or a mapping with the key 'episodes', got {raw!r}")
         return cls(**raw)
 
+    def record(self, eval_freq: int) -> dict[str, int]:
+        """The ``select_best`` entry of a run's ``config.yml``: the episode count and the evaluation interval."""
+        return {"episodes": self.episodes, "eval_freq": int(eval_freq)}
+
     @property
     def seeds(self) -> list[int]:
         """The held-out reset seeds."""
@@ -290,7 +304,7 @@ def trained_timesteps(run_dir: str | Path) -> int | None:
         return int(json.loads((run_dir / SELECTION_RECORD).read_text())["trained_timesteps"])
     except (OSError, ValueError, KeyError, TypeError):
         pass
-    return _model_steps(run_dir / "model.zip") if (run_dir / "model.zip").is_file() else None
+    return model_timesteps(run_dir / "model.zip") if (run_dir / "model.zip").is_file() else None
 
 
 def _keep_snapshots_up_to(out: Path, steps: int) -> None:
@@ -420,13 +434,20 @@ def algo_class(algo: str) -> Any:
     """The SB3 (or SB3-contrib) class of an algorithm name of :data:`ALGOS`."""
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
-    if algo in ("tqc", "crossq"):
+    if algo in ("tqc", "crossq", "recurrentppo"):
         import sb3_contrib
 
-        return {"tqc": sb3_contrib.TQC, "crossq": sb3_contrib.CrossQ}[algo]
+        return {"tqc": sb3_contrib.TQC, "crossq": sb3_contrib.CrossQ, "recurrentppo": sb3_contrib.RecurrentPPO}[algo]
     import stable_baselines3
 
     return getattr(stable_baselines3, algo.upper())
+
+
+def _frame_stack(value: Any) -> int:
+    """The ``frame_stack`` of a recipe or ``config.yml`` (an integer ≥ 1); ``ValueError`` naming it otherwise."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"frame_stack must be an integer >= 1, got {value!r}")
+    return value
 
 
 def _make_env(cfg: TrainConfig, n_envs: int, seed: int) -> Any:
@@ -446,7 +467,7 @@ def _run_normalizes(out: Path) -> bool:
     return bool(config.get("normalize", True)) if isinstance(config, dict) else True
 
 
-def _model_steps(path: Path) -> int | None:
+def model_timesteps(path: Path) -> int | None:
     """``num_timesteps`` recorded in an SB3 model file (its ``data`` entry), or ``None`` if unreadable."""
     try:
         with zipfile.ZipFile(path) as archive:
@@ -474,7 +495,7 @@ def latest_checkpoint(out: Path) -> tuple[Path, Path | None] | None:
                 candidates.append((int(p.name[len(CHECKPOINT_PREFIX) :]), 2, p / "model.zip", p / "vecnormalize.pkl"))
             elif m := re.fullmatch(r"model_(\d+)_steps\.zip", p.name):
                 candidates.append((int(m[1]), 1, p, p.with_name(f"vecnormalize_{m[1]}_steps.pkl")))
-    final_steps = _model_steps(out / "model.zip") if (out / "model.zip").is_file() else None
+    final_steps = model_timesteps(out / "model.zip") if (out / "model.zip").is_file() else None
     if final_steps is not None:
         candidates.append((final_steps, 0, out / "model.zip", out / "vecnormalize.pkl"))
     for _, _, model, norm in sorted(candidates, key=lambda c: c[:2], reverse=True):
@@ -568,7 +589,7 @@ def _evaluation_history(path: Path, steps: int) -> dict[str, list[Any]]:
     return history
 
 
-def _check_same_run(out: Path, cfg: TrainConfig, normalize: Any) -> None:
+def _check_same_run(out: Path, cfg: TrainConfig, normalize: Any, frame_stack: int = 1) -> None:
     """Raise ``ValueError`` where a resume would continue the run in ``out`` with other settings.
 
     A resume without ``--params`` of a run trained with it would otherwise train the model on another airframe
@@ -580,7 +601,15 @@ def _check_same_run(out: Path, cfg: TrainConfig, normalize: Any) -> None:
     previous = _read_config(path)
     # compared as YAML stores them (tuples become lists)
     current = yaml.safe_load(
-        yaml.safe_dump({"algo": cfg.algo, "env_id": cfg.env_id, "env_kwargs": cfg.env_kwargs, "normalize": normalize})
+        yaml.safe_dump(
+            {
+                "algo": cfg.algo,
+                "env_id": cfg.env_id,
+                "env_kwargs": cfg.env_kwargs,
+                "normalize": normalize,
+                "frame_stack": frame_stack,
+            }
+        )
     )
     for key, value in current.items():
         if key not in previous:
@@ -642,7 +671,7 @@ def train(cfg: TrainConfig) -> Path:
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
     from stable_baselines3.common.logger import CSVOutputFormat, Logger, make_output_format
     from stable_baselines3.common.noise import NormalActionNoise
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
     if cfg.env_id not in gym.registry:
         raise ValueError(f"unknown env id {cfg.env_id!r}; registered rwvtol ids: {list(rwvtol_gym.ENV_IDS)}")
@@ -655,9 +684,10 @@ def train(cfg: TrainConfig) -> Path:
     normalize = hp.pop("normalize", True)
     norm_kwargs = normalize if isinstance(normalize, dict) else {}
     action_noise = hp.pop("action_noise", None)
-    eval_freq = int(hp.pop("eval_freq", 20_000))
+    eval_freq = int(hp.pop("eval_freq", DEFAULT_EVAL_FREQ))
     checkpoint_freq = int(hp.pop("checkpoint_freq", 50_000))
-    policy = hp.pop("policy", "MlpPolicy")
+    policy = hp.pop("policy", "MlpLstmPolicy" if cfg.algo == "recurrentppo" else "MlpPolicy")
+    frame_stack = _frame_stack(hp.pop("frame_stack", 1))
     curriculum = Curriculum.from_hyperparams(hp.pop("curriculum", None))
     selection = Selection.from_hyperparams(hp.pop("select_best", None))
     # env keyword arguments from the YAML (e.g. reward weights), overridden by the command line's; a copy of
@@ -673,7 +703,7 @@ def train(cfg: TrainConfig) -> Path:
         resume_from = latest_checkpoint(out)
         if resume_from is None:
             raise FileNotFoundError(f"--resume: no complete checkpoint and no final model in {out}")
-        _check_same_run(out, cfg, normalize)
+        _check_same_run(out, cfg, normalize, frame_stack)
     elif _has_checkpoints(out):
         raise ValueError(
             f"{out} holds checkpoints of an earlier run: resume it (--resume) or train into another directory"
@@ -686,6 +716,11 @@ def train(cfg: TrainConfig) -> Path:
         else:
             venv = VecNormalize(venv, **({"gamma": hp.get("gamma", 0.99)} | norm_kwargs))
         eval_env = VecNormalize(eval_env, **(norm_kwargs | {"training": False, "norm_reward": False}))
+    if frame_stack > 1:
+        # Stacked after normalising (the zoo's order): the statistics stay one per observed quantity, of the
+        # env's width (what load_agent checks), and the zero padding of an episode's first stack is the mean
+        # observation, not a raw zero (0 rad/s rotor speeds) that would also enter the statistics.
+        venv, eval_env = VecFrameStack(venv, frame_stack), VecFrameStack(eval_env, frame_stack)
 
     if resume_from is not None:
         model = Algo.load(str(resume_from[0]), env=venv, device="cpu")
@@ -778,9 +813,11 @@ def train(cfg: TrainConfig) -> Path:
         "normalize": normalize,
         "action_noise": action_noise,
         "policy": policy,
+        "frame_stack": frame_stack,
         "hyperparams": hp,
         "curriculum": dataclasses.asdict(curriculum) if curriculum else None,
-        "select_best": dataclasses.asdict(selection) if selection else None,
+        # with the evaluation interval: it sets the candidates, so it belongs to the recipe of the shipped model
+        "select_best": selection.record(eval_freq) if selection else None,
     }
     _atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
     progress_callback = HarnessProgress(cfg.env_id, cfg.env_kwargs, eval_freq, out, selection)
@@ -831,7 +868,6 @@ PROGRESS_EPISODES = 8
 
 def _harness_progress_callback() -> type:
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import VecNormalize
 
     class HarnessProgress(BaseCallback):
         """Every ``eval_freq`` steps, the harness's precision metrics of the current policy into ``progress.csv``.
@@ -874,9 +910,7 @@ def _harness_progress_callback() -> type:
             from rwvtol_gym.evaluation import aggregate, evaluate
 
             self.num_timesteps = self.last_at = self.model.num_timesteps
-            venv = self.model.get_env()
-            norm = venv if isinstance(venv, VecNormalize) else None
-            agent = AgentPolicy(self.model, *((norm.obs_rms, norm.clip_obs, norm.epsilon) if norm else ()))
+            agent = training_agent(self.model)
             agg = aggregate(evaluate(agent, self.env_id, self.seeds, env_kwargs=self.env_kwargs))
             record = {
                 "timesteps": int(self.num_timesteps),
@@ -938,10 +972,10 @@ def save_run(model: Any, directory: Path, tag: str | None = None) -> None:
     The statistics first, the model last: a kill in between leaves the older ``model.zip`` (short of the run's
     steps, so the run resumes from its final checkpoint), never a new model beside older statistics.
     """
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import unwrap_vec_normalize
 
-    venv = model.get_env()
-    if isinstance(venv, VecNormalize):
+    venv = unwrap_vec_normalize(model.get_env())  # under a VecFrameStack where the run stacks
+    if venv is not None:
         norm = "vecnormalize.pkl" if tag is None else f"vecnormalize_{tag}.pkl"
         _atomic_save(venv.save, directory / norm)
     name = "model.zip" if tag is None else f"model_{tag}.zip"
@@ -992,10 +1026,19 @@ class AgentPolicy:
         env_kwargs: That env's keyword arguments in training, so that ``gym.make(agent.env_id,
             **agent.env_kwargs)`` is the training env (e.g. its disturbances or reward weights).
         source: The model file, named in errors.
+        frame_stack: The ``K`` of a model trained inside ``VecFrameStack(VecNormalize(venv), K)``: the policy
+            keeps each row's last ``K`` normalised observations as its state (:mod:`rwvtol_gym.history`), so
+            its actions are those of the model inside the wrapper. 1: no history.
 
     Attributes:
         env_id: As given (``None`` when unknown).
         env_kwargs: As given (``{}`` when unknown).
+        frame_stack: As given.
+
+    Memory: the state that :meth:`predict` returns is the next call's ``state``, per row of the batch; a row
+    whose ``episode_start`` is true forgets it (its history restarts, a recurrent model's LSTM state is zeroed).
+    Without a history the state is the model's own (``None`` for a feed-forward model, the LSTM state of
+    ``RecurrentPPO``); with one it is a :class:`~rwvtol_gym.history.HistoryState`.
     """
 
     def __init__(
@@ -1007,6 +1050,7 @@ class AgentPolicy:
         env_id: str | None = None,
         env_kwargs: dict[str, Any] | None = None,
         source: str | Path | None = None,
+        frame_stack: int = 1,
     ) -> None:
         self.model = model
         self.obs_rms = obs_rms
@@ -1015,6 +1059,12 @@ class AgentPolicy:
         self.env_id = env_id
         self.env_kwargs = dict(env_kwargs or {})
         self.source = source
+        self.frame_stack = _frame_stack(frame_stack)
+        shape = tuple(model.observation_space.shape)
+        if shape[-1] % self.frame_stack:
+            raise ValueError(f"{source or 'agent'}: observation width {shape[-1]} is not {self.frame_stack} stacked")
+        #: The shape of one env observation (the model's, divided by the history length).
+        self.observation_shape = (*shape[:-1], shape[-1] // self.frame_stack)
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """Observations as the agent saw them in training."""
@@ -1028,31 +1078,72 @@ class AgentPolicy:
     ) -> tuple[np.ndarray, Any]:
         """SB3's ``predict`` on raw env observations.
 
+        Args:
+            observation: One env observation or a batch ``(N, obs_dim)``.
+            state: The state the previous call returned (``None`` at the first call: every row starts).
+            episode_start: ``(N,)`` flags, true where ``observation`` is an episode's first: that row's memory
+                restarts (see the class docstring). ``None``: no row starts (a fresh state aside).
+            deterministic: Return the mean action.
+
+        Returns:
+            ``(action, state)``: the action(s) and the state to pass to the next call.
+
         Raises:
             ValueError: For observations of another width than the agent's (an agent of another vehicle),
-                naming the model file and both shapes.
+                naming the model file and both shapes, or a history state of another batch.
         """
         observation = np.asarray(observation)
-        expected = tuple(self.model.observation_space.shape)
+        expected = self.observation_shape
         if observation.shape[observation.ndim - len(expected) :] != expected:
             trained = f" ({self.env_id})" if self.env_id else ""
             raise ValueError(
                 f"{self.source or 'agent'}: the agent{trained} takes observations of shape {expected} "
                 f"(or a batch of them), got shape {observation.shape}: an env of another vehicle?"
             )
-        return self.model.predict(
-            self.normalize(observation),
-            state=state,
+        if self.frame_stack == 1:
+            return self.model.predict(
+                self.normalize(observation),
+                state=state,
+                episode_start=episode_start,
+                deterministic=deterministic,
+            )
+        single = observation.ndim == len(expected)
+        batch = self.normalize(observation.reshape(-1, *expected))
+        starts = None if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(-1)
+        history = None if state is None else HistoryState(*state)
+        stacks = stack_observations(
+            None if history is None else history.observations,
+            batch,
+            starts,
+            self.frame_stack,
+            self.model.observation_space.dtype,
+        )
+        action, model_state = self.model.predict(
+            stacks[0] if single else stacks,
+            state=None if history is None else history.model_state,
             episode_start=episode_start,
             deterministic=deterministic,
         )
+        return action, HistoryState(stacks, model_state)
+
+
+def training_agent(model: Any) -> AgentPolicy:
+    """The policy of a model in training, through its env's normalisation (frozen as of now) and frame stack."""
+    from stable_baselines3.common.vec_env import VecFrameStack, unwrap_vec_normalize
+
+    venv = model.get_env()
+    norm = unwrap_vec_normalize(venv)
+    frame_stack = venv.stacked_obs.n_stack if isinstance(venv, VecFrameStack) else 1
+    stats = (norm.obs_rms, norm.clip_obs, norm.epsilon) if norm is not None else ()
+    return AgentPolicy(model, *stats, frame_stack=frame_stack)
 
 
 def load_agent(run_dir: str | Path) -> AgentPolicy:
     """Load a trained agent from a run directory (``model.zip``, ``config.yml`` and ``vecnormalize.pkl``).
 
     The agent carries its training env: ``gym.make(agent.env_id, **agent.env_kwargs)`` makes it (the run's
-    ``env_id`` and ``env_kwargs`` from ``config.yml``).
+    ``env_id`` and ``env_kwargs`` from ``config.yml``). The agent of a run with ``frame_stack: K`` keeps its
+    last K observations per episode as its ``predict`` state (:class:`AgentPolicy`).
 
     Raises:
         FileNotFoundError: If ``model.zip``, ``config.yml`` (or, for a run that normalised, ``vecnormalize.pkl``)
@@ -1073,6 +1164,10 @@ def load_agent(run_dir: str | Path) -> AgentPolicy:
         raise ValueError(f"{config_path}: env_id {env_id!r} is not a registered env id")
     if not isinstance(env_kwargs, dict):
         raise ValueError(f"{config_path}: env_kwargs must be a mapping, got {env_kwargs!r}")
+    try:
+        frame_stack = _frame_stack(config.get("frame_stack", 1))  # runs from before the key did not stack
+    except ValueError as exc:
+        raise ValueError(f"{config_path}: {exc}") from None
     Algo = algo_class(config["algo"])
     try:
         model = Algo.load(str(model_path), device="cpu")
@@ -1084,14 +1179,16 @@ def load_agent(run_dir: str | Path) -> AgentPolicy:
         raise ValueError(f"{config_path}: {env_id} rejects the run's env_kwargs {env_kwargs!r}: {exc}") from exc
     spaces = {"observation": env.observation_space.shape, "action": env.action_space.shape}
     env.close()
-    for kind, shape in spaces.items():
+    # the model of a run that stacked K observations takes K of them side by side
+    stacked = {"observation": (*spaces["observation"][:-1], frame_stack * spaces["observation"][-1])}
+    for kind, shape in (spaces | stacked).items():
         trained = getattr(model, f"{kind}_space").shape
         if trained != shape:
             raise ValueError(
                 f"{model_path}: the model's {kind} shape {trained} is not {shape} of {env_id} "
                 f"(the env of {config_path}): the files are from different runs"
             )
-    agent = {"env_id": env_id, "env_kwargs": env_kwargs, "source": model_path}
+    agent = {"env_id": env_id, "env_kwargs": env_kwargs, "source": model_path, "frame_stack": frame_stack}
     if not config.get("normalize", True):
         return AgentPolicy(model, **agent)
     norm_path = run_dir / "vecnormalize.pkl"

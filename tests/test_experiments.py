@@ -35,6 +35,8 @@ TINY = {
     "eval_freq": 1024,
     "checkpoint_freq": 512,
     "policy_kwargs": {"net_arch": [16, 16]},
+    # the shipped Hover recipes ship a selected snapshot; these tests follow one model through the runner
+    "select_best": None,
 }
 
 
@@ -120,6 +122,9 @@ def test_a_killed_run_resumes_from_its_checkpoint_and_comes_back_through_ray(tmp
     assert result["status"] == "resumed" and result["timesteps"] == steps, result
     assert load_agent(run_dir).model.num_timesteps == steps
     assert len((run_dir / "command.txt").read_text().splitlines()) == 2  # the killed start and the resume
+    # the model card names the run where it landed, not the scratch directory it was trained in
+    card = (run_dir / "README.md").read_text()
+    assert "rwvtol-run-" not in card and f"{spec.run_id}" in card
     assert inspect_run(spec, run_dir) == ("done", "")
 
 

@@ -16,7 +16,7 @@ ENV = "rwvtol/TiltQuad-Hover-v0"
 
 def tiny_hyperparams(tmp_path, algo):
     hp = {"n_envs": 4, "eval_freq": 256, "checkpoint_freq": 256, "policy_kwargs": {"net_arch": [16, 16]}}
-    if algo == "ppo":
+    if algo in ("ppo", "recurrentppo"):
         hp |= {"n_steps": 64, "batch_size": 64, "n_epochs": 1}
     else:
         hp |= {"learning_starts": 64, "batch_size": 32, "buffer_size": 2000, "gradient_steps": 1}
@@ -55,6 +55,40 @@ def test_train_writes_a_loadable_agent_and_resumes(tmp_path, algo):
     resumed = load_agent(out)
     assert resumed.model.num_timesteps >= 1024
     assert len((out / "command.txt").read_text().splitlines()) == 2
+
+
+@pytest.mark.parametrize(("algo", "frame_stack"), [("ppo", 4), ("recurrentppo", 1)])
+def test_memory_agents_train_resume_load_and_evaluate(tmp_path, algo, frame_stack):
+    """A frame-stacked PPO and a RecurrentPPO agent: trained, resumed, loaded, and flown by the harness."""
+    from rwvtol_gym.evaluation import evaluate
+    from rwvtol_gym.history import HistoryState
+
+    out = tmp_path / "run"
+    hp = tiny_hyperparams(tmp_path, algo)
+    recipe = yaml.safe_load(hp.read_text())
+    # no periodic evaluation (the final one is the harness's); the stacked run resumes: VecNormalize.load under
+    # the stack
+    recipe["default"] |= {"eval_freq": 10**6}
+    recipe["default"] |= {"frame_stack": frame_stack} if frame_stack > 1 else {"policy_kwargs": {"lstm_hidden_size": 8}}
+    hp.write_text(yaml.safe_dump(recipe))
+    for steps, resume in (("256", []), ("512", ["--resume"])) if frame_stack > 1 else (("512", []),):
+        r = run_train(
+            "--algo", algo, "--env", ENV, "--timesteps", steps, "--hyperparams", str(hp), "--out", str(out), *resume
+        )
+        assert r.returncode == 0, r.stderr[-2000:]
+    config = yaml.safe_load((out / "config.yml").read_text())
+    assert config["frame_stack"] == frame_stack
+    assert config["policy"] == ("MlpLstmPolicy" if algo == "recurrentppo" else "MlpPolicy")
+    assert (out / "vecnormalize.pkl").is_file() and (out / "evaluation.json").is_file()
+    agent = load_agent(out)
+    assert agent.frame_stack == frame_stack and agent.model.num_timesteps >= 512
+    assert agent.model.observation_space.shape == (49 * frame_stack,)
+    action, state = agent.predict(np.zeros((3, 49), np.float32), None, np.ones(3, bool))
+    assert action.shape == (3, 8) and np.all(np.abs(action) <= 1)
+    assert isinstance(state, HistoryState) if frame_stack > 1 else isinstance(state, tuple)  # the LSTM's (h, c)
+    kwargs = agent.env_kwargs | {"max_episode_steps": 100}
+    first = evaluate(agent, agent.env_id, [0, 1], env_kwargs=kwargs)
+    assert evaluate(agent, agent.env_id, [0, 1], env_kwargs=kwargs) == first
 
 
 def test_bad_input_is_named(tmp_path):

@@ -43,9 +43,15 @@ rwvtol/Hexacopter-Hover-v1: &precise_hover
   # from update to update (0.7-11 cm across one run's evaluations), and the last one was never the best.
   select_best: {episodes: 16}
   eval_freq: 100000
-# The same precise recipe on the other two Hover envs (issue 13).
 rwvtol/Helicopter-Hover-v0:
-  <<: *precise_hover
+  # The defaults, 3M steps, and the best snapshot on held-out episodes. The hexacopter's precise recipe (gSDE,
+  # log_std -3, curriculum, precision kernel, attitude 1.0) was tried on seeds 0-2: seed 0 2.1 cm (50 % strict),
+  # but seeds 1 and 2 degraded once the curriculum reached the full initial states (seed 2: 14 cm at 0.6M steps,
+  # 80-90 cm from 1.5M on), so their best snapshots were early and imprecise (5.7 and 10.6 cm).
+  n_timesteps: 3000000
+  select_best: {episodes: 16}
+  eval_freq: 100000
+# The hexacopter's precise recipe on the tilted-pose TiltQuad hover (issue 13).
 rwvtol/TiltQuad-Hover-v0:
   # Holding a random tilted pose. Before the precise recipe (defaults, 3M steps) the agent froze its tilts
   # 0.13 rad off the setpoint (25 % success); a wider net, smaller initial noise and attitude weight 1.0

@@ -11,16 +11,12 @@ rwvtol/Helicopter-Hover-v0:
   n_steps: 128
   batch_size: 1024
   n_epochs: 10
-  learning_rate: lin_0.0003
+  learning_rate: 0.0003
   gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-3.0, activation_fn=nn.Tanh)
-  use_sde: true
-  sde_sample_freq: 8
-  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
-  env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
 rwvtol/Helicopter-Track-v0:
   n_envs: 32
   n_timesteps: 5000000

@@ -10,6 +10,7 @@ normalize:
   clip_obs: 10.0
 action_noise: null
 policy: MlpPolicy
+frame_stack: 1
 hyperparams:
   n_steps: 128
   batch_size: 1024
@@ -26,3 +27,6 @@ hyperparams:
     log_std_init: -1.5
     activation_fn: tanh
 curriculum: null
+select_best:
+  episodes: 16
+  eval_freq: 100000
