@@ -22,7 +22,7 @@ import pytest
 from setuptools import find_packages
 
 ROOT = Path(__file__).resolve().parent.parent
-RUN = "ppo/rwvtol/Helicopter-Track-v0/seed-0"  # the env with one shipped seed: a one-agent benchmark
+RUN = "ppo/rwvtol/Helicopter-Track-v0/seed-0"  # a shipped run (the benchmark below scores every seed of its env)
 COPY_IGNORE = shutil.ignore_patterns(
     ".git", ".venv", "results", "runs", "logs", "build", "dist", "*.egg-info", "__pycache__", ".*_cache", ".hypothesis"
 )
@@ -103,5 +103,13 @@ def test_the_installed_wheel_runs_the_quick_start_and_benchmarks_a_shipped_agent
     proc = subprocess.run([sys.executable, "-c", script], cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     report = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert report["runs"] == {"PPO": [str(site.resolve() / "rwvtol_gym" / "agents" / RUN)]}
-    assert report["policies"] == [["baseline", None, 1], ["rival", None, 1], ["PPO", 0, 1]]
+    from rwvtol_gym.policies import AGENTS_DIR, shipped_agents
+
+    shipped = shipped_agents("rwvtol/Helicopter-Track-v0")  # what the checkout ships, read in this process
+    packaged = site.resolve() / "rwvtol_gym" / "agents"
+    expected = {
+        label: [str(packaged / p.relative_to(AGENTS_DIR)) for p in seeds.values()] for label, seeds in shipped.items()
+    }
+    assert report["runs"] == expected and str(packaged / RUN) in expected["PPO"]
+    agents = [[label, seed, 1] for label, seeds in shipped.items() for seed in seeds]
+    assert report["policies"] == [["baseline", None, 1], ["rival", None, 1], *agents]
