@@ -1,0 +1,28 @@
+algo: ppo
+env_id: rwvtol/Helicopter-Track-v0
+env_kwargs: {}
+seed: 4
+n_envs: 32
+timesteps: 5000000
+normalize:
+  norm_obs: true
+  norm_reward: true
+  clip_obs: 10.0
+action_noise: null
+policy: MlpPolicy
+hyperparams:
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch:
+    - 128
+    - 128
+    log_std_init: -1.5
+    activation_fn: tanh
+curriculum: null
