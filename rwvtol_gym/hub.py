@@ -326,6 +326,10 @@ def _training_section(run: Run) -> list[str]:
 
 def _usage_section(run: Run, layout: str) -> list[str]:
     algo = run.algo
+    stack = int(run.config.get("frame_stack") or 1)
+    # a frame-stacked agent acts on its last K normalised observations (training stacked after normalising)
+    stacking = [f"venv = VecFrameStack(venv, {stack})  # the agent acts on its last {stack} observations"] * (stack > 1)
+    vec_imports = "VecFrameStack, VecNormalize" if stack > 1 else "VecNormalize"
     if layout == "hub":
         norm = (
             [
@@ -334,12 +338,12 @@ def _usage_section(run: Run, layout: str) -> list[str]:
             ]
             if run.normalizes
             else []
-        )
+        ) + stacking
         code = [
             "import yaml",
             "from huggingface_sb3 import load_from_hub",
             f"from {run.algo_package} import {algo}",
-            "from stable_baselines3.common.vec_env import VecNormalize",
+            f"from stable_baselines3.common.vec_env import {vec_imports}",
             "from rwvtol_gym.envs.sb3 import make_sb3_vec_env",
             "",
             'repo_id = "ORG/NAME"  # where this folder was uploaded',
@@ -373,6 +377,8 @@ def _usage_section(run: Run, layout: str) -> list[str]:
         "obs, _ = env.reset(seed=0)",
         "action, _ = agent.predict(obs)  # normalises, then SB3's predict",
     ]
+    if stack > 1 or run.config.get("algo") == "recurrentppo":
+        load += ["# it has memory: pass back the returned state, and episode_start=True at each new episode"]
     norm = (
         [
             'venv = VecNormalize.load(str(run / "vecnormalize.pkl"), venv)',
@@ -380,11 +386,11 @@ def _usage_section(run: Run, layout: str) -> list[str]:
         ]
         if run.normalizes
         else []
-    )
+    ) + stacking
     plain = [
         "import yaml",
         f"from {run.algo_package} import {algo}",
-        "from stable_baselines3.common.vec_env import VecNormalize",
+        f"from stable_baselines3.common.vec_env import {vec_imports}",
         "from rwvtol_gym.envs.sb3 import make_sb3_vec_env",
         "from rwvtol_gym.policies import AGENTS_DIR",
         "",

@@ -20,7 +20,21 @@ default:
   eval_freq: 200000
   checkpoint_freq: 250000
 rwvtol/Hexacopter-Hover-v1:
+  # Memory and the precise Hover recipe of ppo.yml: the policy sees its last 8 observations (80 ms of rotor
+  # speeds, velocities and rates: how this airframe answers its commands, from which the mass and thrust it
+  # flies can be inferred), the best snapshot is chosen on held-out randomised episodes. The memoryless
+  # default recipe above held a steady 10 cm offset (0 % success, nominal and under mismatch).
+  n_timesteps: 3000000
+  learning_rate: linear_0.0003
+  use_sde: true
+  sde_sample_freq: 8
+  policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0, activation_fn: tanh}
+  curriculum: {start: 0.1, until: 0.25}
+  frame_stack: 8
+  select_best: {episodes: 16}
+  eval_freq: 100000
   env_kwargs:
+    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
     disturbances:
       mass_range: 0.2
       inertia_range: 0.2

@@ -33,19 +33,23 @@ rwvtol/Helicopter-Track-v0:
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
 rwvtol/Hexacopter-Hover-v1:
   n_envs: 32
-  n_timesteps: 1000000
+  n_timesteps: 3000000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
   n_steps: 128
   batch_size: 1024
   n_epochs: 10
-  learning_rate: 0.0003
+  learning_rate: lin_0.0003
   gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
-  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}}
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-3.0, activation_fn=nn.Tanh)
+  use_sde: true
+  sde_sample_freq: 8
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  frame_stack: 8
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/Hexacopter-Track-v1:
   n_envs: 32
   n_timesteps: 1000000
