@@ -4,6 +4,7 @@ import json
 import shutil
 
 import pytest
+import yaml
 
 import rwvtol_gym
 from baselines import rival_class
@@ -117,8 +118,11 @@ def test_policies_for_yields_the_report_controller_then_the_rival(tmp_path):
 def test_a_randomised_agent_is_marked_and_flown_under_the_condition_alone():
     (dr,) = [e for e in policies_for(HEXA, AGENTS_DIR, seeds_per_agent=1) if e.label == "PPO-DR"]
     assert dr.randomised and dr.seed == 0
-    assert dr.env_kwargs("wind") == {"disturbances": "wind"}  # its training randomisation is not kept
-    assert dr.env_kwargs() == {}
+    trained = yaml.safe_load((AGENTS_DIR / "ppo-dr" / HEXA / "seed-0" / "config.yml").read_text())["env_kwargs"]
+    assert trained["disturbances"]["mass_range"] > 0  # it was trained under randomisation
+    others = {k: v for k, v in trained.items() if k != "disturbances"}  # e.g. its reward weights stay
+    assert dr.env_kwargs("wind") == others | {"disturbances": "wind"}  # its training randomisation is not kept
+    assert dr.env_kwargs() == others
 
 
 def test_tiny_run_writes_table_json_plot_and_readme(tmp_path):
