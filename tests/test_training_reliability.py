@@ -208,14 +208,20 @@ def test_train_py_errors_are_one_line(tmp_path):
 def test_sigint_saves_a_checkpoint_before_stopping(tmp_path, monkeypatch):
     """Issue 10, Also: Ctrl-C keeps the steps since the last periodic checkpoint."""
     out = tmp_path / "run"
-    before = signal.getsignal(signal.SIGINT)
-    on_training_step(monkeypatch, 100, lambda: os.kill(os.getpid(), signal.SIGINT))  # at step 400
-    with pytest.raises(KeyboardInterrupt, match="checkpoint"):
-        train(config(out, 4096))
+    # An interactive session's Ctrl-C handling: a process started in the background (`cmd &`, nohup) inherits
+    # SIGINT ignored, and train() rightly leaves an ignored SIGINT alone.
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        before = signal.getsignal(signal.SIGINT)
+        on_training_step(monkeypatch, 100, lambda: os.kill(os.getpid(), signal.SIGINT))  # at step 400
+        with pytest.raises(KeyboardInterrupt, match="checkpoint"):
+            train(config(out, 4096))
+        assert signal.getsignal(signal.SIGINT) is before  # the caller's handler is back
+    finally:
+        signal.signal(signal.SIGINT, inherited)
     model, norm = latest_checkpoint(out)
     assert steps_of(model) == 400 and norm is not None
     assert not (out / "model.zip").exists(), "an interrupted run is not a finished one"
-    assert signal.getsignal(signal.SIGINT) is before  # the caller's handler is back
 
 
 def test_corrupt_or_mismatched_agent_files_are_named(run, tmp_path):
