@@ -23,32 +23,25 @@ from typing import Any
 
 import gymnasium as gym
 
-from baselines.base import BaselinePolicy, _vehicle_name
+from baselines.base import BaselinePolicy, make_policy, policy_class
 from baselines.rivals import make_rival, rival_class
 
 __all__ = ["BaselinePolicy", "baseline_class", "make_baseline", "make_rival", "rival_class"]
 
 
+#: The report's controller of each vehicle, ``"module:Class"`` (imported on first use).
+REPORT_CONTROLLERS = {
+    "Helicopter": "baselines.helicopter:HelicopterStateFeedback",
+    "Hexacopter": "baselines.hexacopter:HexacopterFeedbackLinearization",
+    "TiltQuad": "baselines.tiltquad:TiltQuadDFL",
+}
+
+
 def baseline_class(vehicle: str) -> type[BaselinePolicy]:
     """The baseline policy class of a vehicle (``"Helicopter"``, ``"Hexacopter"`` or ``"TiltQuad"``)."""
-    if vehicle == "Helicopter":
-        from baselines.helicopter import HelicopterStateFeedback
-
-        return HelicopterStateFeedback
-    if vehicle == "Hexacopter":
-        from baselines.hexacopter import HexacopterFeedbackLinearization
-
-        return HexacopterFeedbackLinearization
-    if vehicle == "TiltQuad":
-        from baselines.tiltquad import TiltQuadDFL
-
-        return TiltQuadDFL
-    raise ValueError(f"vehicle must be 'Helicopter', 'Hexacopter' or 'TiltQuad', got {vehicle!r}")
+    return policy_class(vehicle, REPORT_CONTROLLERS)
 
 
 def make_baseline(env: gym.Env, **kwargs: Any) -> BaselinePolicy:
     """The report's controller for ``env``'s vehicle, reading the env's parameters and observation layout."""
-    name = _vehicle_name(env.unwrapped)
-    if name is None:
-        raise ValueError(f"make_baseline needs an rwvtol env (single or vector), got {type(env.unwrapped).__name__}")
-    return baseline_class(name).from_env(env, **kwargs)
+    return make_policy(env, REPORT_CONTROLLERS, "make_baseline", **kwargs)

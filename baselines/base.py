@@ -7,6 +7,7 @@ public ``command_to_action``.
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
 import gymnasium as gym
@@ -108,6 +109,26 @@ class BaselinePolicy:
     def _batch_size(self) -> int:
         s = self._ctrl_state
         return -1 if s is None else int(np.shape(s)[0])
+
+
+def policy_class(vehicle: str, table: dict[str, str]) -> type[BaselinePolicy]:
+    """The class named ``"module:Class"`` in ``table`` for ``vehicle``, imported on first use.
+
+    The controller modules import scipy and design gains at import time; a registry that imports lazily keeps
+    ``import baselines`` cheap.
+    """
+    if vehicle not in table:
+        raise ValueError(f"vehicle must be one of {', '.join(repr(v) for v in table)}, got {vehicle!r}")
+    module, name = table[vehicle].split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def make_policy(env: gym.Env, table: dict[str, str], caller: str, **kwargs: Any) -> BaselinePolicy:
+    """The controller of ``table`` for ``env``'s vehicle, built from the env (``caller`` names the error)."""
+    name = _vehicle_name(env.unwrapped)
+    if name is None:
+        raise ValueError(f"{caller} needs an rwvtol env (single or vector), got {type(env.unwrapped).__name__}")
+    return policy_class(name, table).from_env(env, **kwargs)
 
 
 def _vehicle_name(env: Any) -> str | None:

@@ -19,29 +19,21 @@ from typing import Any
 
 import gymnasium as gym
 
-from baselines.base import BaselinePolicy, _vehicle_name
+from baselines.base import BaselinePolicy, make_policy, policy_class
+
+#: The rival of each vehicle, ``"module:Class"`` (imported on first use).
+RIVALS = {
+    "Helicopter": "baselines.rivals.helicopter:HelicopterLQI",
+    "Hexacopter": "baselines.rivals.hexacopter:HexacopterGeometric",
+    "TiltQuad": "baselines.rivals.tiltquad:TiltQuadGeometricPID",
+}
 
 
 def rival_class(vehicle: str) -> type[BaselinePolicy]:
     """The rival policy class of a vehicle (``"Helicopter"``, ``"Hexacopter"`` or ``"TiltQuad"``)."""
-    if vehicle == "Helicopter":
-        from baselines.rivals.helicopter import HelicopterLQI
-
-        return HelicopterLQI
-    if vehicle == "Hexacopter":
-        from baselines.rivals.hexacopter import HexacopterGeometric
-
-        return HexacopterGeometric
-    if vehicle == "TiltQuad":
-        from baselines.rivals.tiltquad import TiltQuadGeometricPID
-
-        return TiltQuadGeometricPID
-    raise ValueError(f"vehicle must be 'Helicopter', 'Hexacopter' or 'TiltQuad', got {vehicle!r}")
+    return policy_class(vehicle, RIVALS)
 
 
 def make_rival(env: gym.Env, **kwargs: Any) -> BaselinePolicy:
     """The rival controller for ``env``'s vehicle, reading the env's parameters and observation layout."""
-    name = _vehicle_name(env.unwrapped)
-    if name is None:
-        raise ValueError(f"make_rival needs an rwvtol env (single or vector), got {type(env.unwrapped).__name__}")
-    return rival_class(name).from_env(env, **kwargs)
+    return make_policy(env, RIVALS, "make_rival", **kwargs)
