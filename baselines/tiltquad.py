@@ -135,16 +135,28 @@ def gains_from_poles(position_poles: np.ndarray, attitude_poles: np.ndarray, nul
     Raises:
         ValueError: If a set is not three poles in the open left half plane closed under conjugation.
     """
-    out = []
-    for name, poles in (("position_poles", position_poles), ("attitude_poles", attitude_poles)):
-        poles = np.asarray(poles, dtype=complex)
-        if poles.shape != (3,) or not np.all(poles.real < 0.0):
-            raise ValueError(f"{name} must be three poles with negative real part, got {poles}")
-        coeffs = np.poly(poles)
-        if np.max(np.abs(coeffs.imag)) > 1e-9 * np.max(np.abs(coeffs)):
-            raise ValueError(f"{name} must be closed under complex conjugation, got {poles}")
-        out.append(tuple(float(c) for c in coeffs.real[1:]))
-    return Gains(position=out[0], attitude=out[1], null_space=null_space)
+    return Gains(
+        position=cubic_coefficients(position_poles, "position_poles"),
+        attitude=cubic_coefficients(attitude_poles, "attitude_poles"),
+        null_space=null_space,
+    )
+
+
+def cubic_coefficients(poles: np.ndarray, name: str = "poles") -> tuple[float, float, float]:
+    """``(c2, c1, c0)`` of ``s³ + c2 s² + c1 s + c0 = Π (s − λ_i)``: the gains that place three poles.
+
+    Raises:
+        ValueError: Naming ``name``, unless ``poles`` are three poles in the open left half plane closed under
+            complex conjugation.
+    """
+    poles = np.asarray(poles, dtype=complex)
+    if poles.shape != (3,) or not np.all(poles.real < 0.0):
+        raise ValueError(f"{name} must be three poles with negative real part, got {poles}")
+    coeffs = np.poly(poles)
+    if np.max(np.abs(coeffs.imag)) > 1e-9 * np.max(np.abs(coeffs)):
+        raise ValueError(f"{name} must be closed under complex conjugation, got {poles}")
+    c2, c1, c0 = (float(c) for c in coeffs.real[1:])
+    return c2, c1, c0
 
 
 # --------------------------------------------------------------------------------------------------------

@@ -19,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 from baselines.base import BaselinePolicy
+from baselines.tiltquad import cubic_coefficients
 
 
 def integrate_clamped(integral: np.ndarray, error: np.ndarray, dt: float, limit: np.ndarray) -> np.ndarray:
@@ -46,14 +47,7 @@ def cubic_gains(poles: np.ndarray) -> tuple[float, float, float]:
     Raises:
         ValueError: Unless ``poles`` are three poles in the open left half plane, closed under conjugation.
     """
-    poles = np.asarray(poles, dtype=complex)
-    if poles.shape != (3,) or not np.all(poles.real < 0.0):
-        raise ValueError(f"poles must be three poles with negative real part, got {poles}")
-    coeffs = np.poly(poles)
-    if np.max(np.abs(coeffs.imag)) > 1e-9 * np.max(np.abs(coeffs)):
-        raise ValueError(f"poles must be closed under complex conjugation, got {poles}")
-    kd, kp, ki = (float(c) for c in coeffs.real[1:])
-    return kd, kp, ki
+    return cubic_coefficients(poles)  # the report controller's pole placement, the same third-order chain
 
 
 class IntegralActionPolicy(BaselinePolicy):
