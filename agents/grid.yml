@@ -9,6 +9,7 @@ eval_episodes: 20   # harness episodes after training (seeds 10000..10019)
 algorithms:
   ppo: {algo: ppo, hyperparams: hyperparams/ppo.yml}
   sac: {algo: sac, hyperparams: hyperparams/sac.yml}
+  td3: {algo: td3, hyperparams: hyperparams/td3.yml}
   # PPO on episodes with randomised physical parameters (the "mismatch" ranges; see its file)
   ppo-dr: {algo: ppo, hyperparams: hyperparams/ppo-dr.yml}
 grid:
@@ -24,5 +25,9 @@ grid:
       - rwvtol/TiltQuad-Hover-v0
   - algorithms: [sac]
     envs: [rwvtol/TiltQuad-Hover-v0]
+  # The off-policy recipe (300k steps, n-step returns) on five training seeds
+  - algorithms: [td3]
+    seeds: [0, 1, 2, 3, 4]
+    envs: [rwvtol/Hexacopter-Hover-v1]
   - algorithms: [ppo-dr]
     envs: [rwvtol/Hexacopter-Hover-v1]

@@ -52,6 +52,7 @@ import signal
 import sys
 import threading
 import uuid
+import warnings
 import zipfile
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -79,18 +80,20 @@ ALGO_KWARGS = {
     | {"n_steps", "batch_size", "n_epochs", "gae_lambda", "clip_range", "ent_coef", "vf_coef", "max_grad_norm"}
     # gSDE: exploration noise that is a function of the state, held for sde_sample_freq steps (see ppo.yml).
     | {"use_sde", "sde_sample_freq"},
+    # n_steps on the off-policy algorithms: n-step returns in the critic's target (SB3's NStepReplayBuffer)
     "sac": _COMMON
-    | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "ent_coef"}
+    | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "ent_coef", "n_steps"}
     | {"target_entropy", "use_sde", "sde_sample_freq"},
     "td3": _COMMON
-    | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "policy_delay"},
+    | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "policy_delay"}
+    | {"n_steps", "target_policy_noise", "target_noise_clip"},
     "tqc": _COMMON
     | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "ent_coef"}
-    | {"target_entropy", "top_quantiles_to_drop_per_net", "use_sde", "sde_sample_freq"},
+    | {"target_entropy", "top_quantiles_to_drop_per_net", "use_sde", "sde_sample_freq", "n_steps"},
     # no tau: CrossQ has no target network
     "crossq": _COMMON
     | {"buffer_size", "learning_starts", "batch_size", "train_freq", "gradient_steps", "ent_coef"}
-    | {"target_entropy", "policy_delay"},
+    | {"target_entropy", "policy_delay", "n_steps"},
 }
 # RecurrentPPO takes PPO's arguments (its LSTM sizes go in policy_kwargs: lstm_hidden_size, n_lstm_layers, ...)
 ALGO_KWARGS["recurrentppo"] = set(ALGO_KWARGS["ppo"])
@@ -443,6 +446,18 @@ def algo_class(algo: str) -> Any:
     return getattr(stable_baselines3, algo.upper())
 
 
+def _load_model(Algo: Any, path: Path, **kwargs: Any) -> Any:
+    """``Algo.load(path)`` on the CPU, without SB3's spurious n-step warning.
+
+    A model trained with ``n_steps > 1`` saves ``replay_buffer_class=NStepReplayBuffer`` with the n-step settings
+    in its ``replay_buffer_kwargs``; reloading it then warns that ``n_steps`` "is ignored because a custom
+    replay_buffer_class was passed", although the reloaded buffer is the n-step one.
+    """
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored because a custom `replay_buffer_class`")
+        return Algo.load(str(path), device="cpu", **kwargs)
+
+
 def _frame_stack(value: Any) -> int:
     """The ``frame_stack`` of a recipe or ``config.yml`` (an integer ≥ 1); ``ValueError`` naming it otherwise."""
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -723,7 +738,7 @@ def train(cfg: TrainConfig) -> Path:
         venv, eval_env = VecFrameStack(venv, frame_stack), VecFrameStack(eval_env, frame_stack)
 
     if resume_from is not None:
-        model = Algo.load(str(resume_from[0]), env=venv, device="cpu")
+        model = _load_model(Algo, resume_from[0], env=venv)
     else:
         kwargs = {k: v for k, v in hp.items() if k != "policy_kwargs"}
         kwargs["learning_rate"] = learning_rate(hp.get("learning_rate", 3e-4))
@@ -1170,7 +1185,7 @@ def load_agent(run_dir: str | Path) -> AgentPolicy:
         raise ValueError(f"{config_path}: {exc}") from None
     Algo = algo_class(config["algo"])
     try:
-        model = Algo.load(str(model_path), device="cpu")
+        model = _load_model(Algo, model_path)
     except Exception as exc:  # a damaged zip fails anywhere in SB3's, torch's or pickle's code
         raise ValueError(f"corrupt agent model file {model_path}: {type(exc).__name__}: {exc}") from exc
     try:

@@ -1,10 +1,21 @@
 # TD3 hyperparameters keyed by env id; each id's entries override `default:`.
+# The off-policy recipe of issue 13: 300k env steps on 16 batched vehicles, 4 gradient steps per batched step
+# (update-to-data ratio 0.25, so the gradient update, ~2.5 ms each on this CPU, stays within a few minutes), with
+# 3-step returns in the critic's target. Measured on Hexacopter-Hover-v1, seed 0, 300k steps, 20 evaluation
+# episodes (seeds 10000..), one change at a time:
+# - 1-step returns (SB3's default): every episode survives but hovers 14.5 cm off (0 % success);
+#   at UTD 1 (4 envs) 31.7 cm after 1,042 s; batch 1024 and a 64x64 net: every episode crashes;
+# - 3-step returns (n_steps: 3, SB3's NStepReplayBuffer): 100 % success at 200k steps, 2.3 cm / 0.003 rad at
+#   300k, in 344 s of training. Value information travels three steps per backup instead of one, which is what
+#   a low update-to-data ratio lacks.
+# The reward's precision kernel, attitude weight 1.0 and the initial-state curriculum are those of ppo.yml's
+# precise hover recipe.
 default:
   n_envs: 16
-  n_timesteps: 200000
+  n_timesteps: 300000
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false, clip_obs: 10.0}
-  learning_rate: 0.0003
+  learning_rate: 0.001
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
@@ -12,7 +23,12 @@ default:
   gamma: 0.99
   train_freq: 1
   gradient_steps: 4
+  n_steps: 3
   action_noise: {type: normal, sigma: 0.1}
   policy_kwargs: {net_arch: [128, 128]}
+  curriculum: {start: 0.1, until: 0.5}
+  env_kwargs: {reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}}
+  # the best of the snapshots taken every 50k steps, on 16 held-out episodes (seeds 20000..)
+  select_best: {episodes: 16}
   eval_freq: 50000
-  checkpoint_freq: 50000
+  checkpoint_freq: 100000

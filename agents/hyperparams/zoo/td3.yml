@@ -5,10 +5,10 @@
 #     --conf-file agents/hyperparams/zoo/td3.yml
 rwvtol/Helicopter-Hover-v0:
   n_envs: 16
-  n_timesteps: 200000
+  n_timesteps: 300000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
-  learning_rate: 0.0003
+  learning_rate: 0.001
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
@@ -16,15 +16,18 @@ rwvtol/Helicopter-Hover-v0:
   gamma: 0.99
   train_freq: 1
   gradient_steps: 4
+  n_steps: 3
   noise_type: normal
   noise_std: 0.1
   policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.5}}]
+  env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/Helicopter-Track-v0:
   n_envs: 16
-  n_timesteps: 200000
+  n_timesteps: 300000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
-  learning_rate: 0.0003
+  learning_rate: 0.001
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
@@ -32,15 +35,18 @@ rwvtol/Helicopter-Track-v0:
   gamma: 0.99
   train_freq: 1
   gradient_steps: 4
+  n_steps: 3
   noise_type: normal
   noise_std: 0.1
   policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.5}}]
+  env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/Hexacopter-Hover-v1:
   n_envs: 16
-  n_timesteps: 200000
+  n_timesteps: 300000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
-  learning_rate: 0.0003
+  learning_rate: 0.001
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
@@ -48,15 +54,18 @@ rwvtol/Hexacopter-Hover-v1:
   gamma: 0.99
   train_freq: 1
   gradient_steps: 4
+  n_steps: 3
   noise_type: normal
   noise_std: 0.1
   policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.5}}]
+  env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/Hexacopter-Track-v1:
   n_envs: 16
-  n_timesteps: 200000
+  n_timesteps: 300000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
-  learning_rate: 0.0003
+  learning_rate: 0.001
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
@@ -64,15 +73,18 @@ rwvtol/Hexacopter-Track-v1:
   gamma: 0.99
   train_freq: 1
   gradient_steps: 4
+  n_steps: 3
   noise_type: normal
   noise_std: 0.1
   policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.5}}]
+  env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/TiltQuad-Hover-v0:
   n_envs: 16
-  n_timesteps: 200000
+  n_timesteps: 300000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
-  learning_rate: 0.0003
+  learning_rate: 0.001
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
@@ -80,15 +92,18 @@ rwvtol/TiltQuad-Hover-v0:
   gamma: 0.99
   train_freq: 1
   gradient_steps: 4
+  n_steps: 3
   noise_type: normal
   noise_std: 0.1
   policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.5}}]
+  env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/TiltQuad-Track-v0:
   n_envs: 16
-  n_timesteps: 200000
+  n_timesteps: 300000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
-  learning_rate: 0.0003
+  learning_rate: 0.001
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
@@ -96,6 +111,9 @@ rwvtol/TiltQuad-Track-v0:
   gamma: 0.99
   train_freq: 1
   gradient_steps: 4
+  n_steps: 3
   noise_type: normal
   noise_std: 0.1
   policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.5}}]
+  env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
