@@ -67,3 +67,14 @@ def test_the_ppo_benchmark_uses_the_shipped_recipe_on_both_vec_envs(step_rate):
     changed = step_rate.ppo_model(step_rate.PPO_ENV_ID, True, batch_size=256, net_arch=[128, 128])
     assert (changed.batch_size, changed.policy.net_arch) == (256, [128, 128])
     changed.env.close()
+
+
+def test_offpolicy_loop_times_sb3_and_the_plain_torch_reference():
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, str(ROOT / "benchmarks" / "offpolicy_loop.py"), "--algos", "td3", "--updates", "20"]
+    r = subprocess.run([*cmd, "--plain-torch"], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "    td3 | " in r.stdout  # the algorithm's row of the table
+    assert "plain-torch TD3 update:" in r.stdout and "SB3's TD3 runs at" in r.stdout
