@@ -28,6 +28,6 @@ grid:
   # The off-policy recipe (300k steps, n-step returns) on five training seeds
   - algorithms: [td3]
     seeds: [0, 1, 2, 3, 4]
-    envs: [rwvtol/Hexacopter-Hover-v1]
+    envs: [rwvtol/Hexacopter-Hover-v1, rwvtol/Helicopter-Hover-v0]
   - algorithms: [ppo-dr]
     envs: [rwvtol/Hexacopter-Hover-v1]

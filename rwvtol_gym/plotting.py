@@ -16,12 +16,12 @@ POLICY_COLOURS = {
     "PPO": "#1f77b4",
     "PPO-DR": "#ff7f0e",
     "SAC": "#2ca02c",
+    "TD3": "#8c564b",
     "TQC": "#d62728",
     "CROSSQ": "#9467bd",
 }
 # Fallback hues for labels outside POLICY_COLOURS (tab20's, minus those already taken above).
 _SPARE_COLOURS = (
-    "#8c564b",
     "#e377c2",
     "#bcbd22",
     "#17becf",

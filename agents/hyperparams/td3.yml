@@ -32,3 +32,8 @@ default:
   select_best: {episodes: 16}
   eval_freq: 50000
   checkpoint_freq: 100000
+rwvtol/Helicopter-Hover-v0:
+  # The helicopter learns more slowly (its tail rotor sets the yaw): with 4 gradient steps per batched step
+  # seed 0 ended 17.8 cm / 0.128 rad off (a 0.145 rad yaw offset), 0 % success, 5 % crashes; with 8 (UTD 0.5)
+  # 100 % success, 8.4 cm / 0.005 rad at 300k, RMS 0.27 m, in about 900 s.
+  gradient_steps: 8

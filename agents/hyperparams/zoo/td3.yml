@@ -15,7 +15,7 @@ rwvtol/Helicopter-Hover-v0:
   tau: 0.005
   gamma: 0.99
   train_freq: 1
-  gradient_steps: 4
+  gradient_steps: 8
   n_steps: 3
   noise_type: normal
   noise_std: 0.1
