@@ -105,6 +105,28 @@ def test_bad_input_is_named(tmp_path):
         load_hyperparams(tmp_path / "missing.yml", ENV, "ppo")
 
 
+def test_n_step_returns_reach_the_replay_buffer_and_survive_resume_and_loading(tmp_path):
+    import warnings
+
+    from stable_baselines3.common.buffers import NStepReplayBuffer
+
+    out = tmp_path / "run"
+    hp = tmp_path / "td3.yml"
+    recipe = yaml.safe_load(tiny_hyperparams(tmp_path, "td3").read_text())
+    recipe["default"] |= {"n_steps": 3, "action_noise": {"type": "normal", "sigma": 0.1}}
+    hp.write_text(yaml.safe_dump(recipe))
+    args = ("--algo", "td3", "--env", ENV, "--hyperparams", str(hp), "--out", str(out))
+    assert run_train(*args, "--timesteps", "512").returncode == 0
+    r = run_train(*args, "--timesteps", "1024", "--resume")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "is ignored because a custom" not in r.stderr  # SB3's n-step warning on reload is silenced
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        agent = load_agent(out)
+    assert agent.model.n_steps == 3 and agent.model.replay_buffer_class is NStepReplayBuffer
+    assert agent.model.replay_buffer_kwargs == {"n_steps": 3, "gamma": 0.99}
+
+
 def test_missing_or_corrupt_agent_files_are_named(tmp_path):
     with pytest.raises(FileNotFoundError, match="model.zip"):
         load_agent(tmp_path)
