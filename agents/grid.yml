@@ -24,7 +24,7 @@ grid:
       - rwvtol/Helicopter-Track-v0
       - rwvtol/TiltQuad-Hover-v0
   - algorithms: [sac]
-    envs: [rwvtol/TiltQuad-Hover-v0]
+    envs: [rwvtol/TiltQuad-Hover-v0, rwvtol/Hexacopter-Hover-v1]
   # The off-policy recipe (300k steps, n-step returns) on five training seeds
   - algorithms: [td3]
     seeds: [0, 1, 2, 3, 4]
