@@ -4,10 +4,12 @@
 # 3-step returns in the critic's target. Measured on Hexacopter-Hover-v1, seed 0, 300k steps, 20 evaluation
 # episodes (seeds 10000..), one change at a time:
 # - 1-step returns (SB3's default): every episode survives but hovers 14.5 cm off (0 % success);
-#   at UTD 1 (4 envs) 31.7 cm after 1,042 s; batch 1024 and a 64x64 net: every episode crashes;
+#   at UTD 1 (4 envs) 31.7 cm after 1,060 s; batch 1024 and a 64x64 net: every episode crashes;
 # - 3-step returns (n_steps: 3, SB3's NStepReplayBuffer): 100 % success at 200k steps, 2.3 cm / 0.003 rad at
-#   300k, in 344 s of training. Value information travels three steps per backup instead of one, which is what
-#   a low update-to-data ratio lacks.
+#   300k, in about 390 s of training. Value information travels three steps per backup instead of one,
+#   which is what a low update-to-data ratio lacks.
+# Over five training seeds (the README's benchmark) it hovers on every one; it is seed-fragile on the helicopter
+# (below) and does not learn TiltQuad-Hover in 300k steps (0 %, 1.1-1.8 m at 4 or 8 gradient steps).
 # The reward's precision kernel, attitude weight 1.0 and the initial-state curriculum are those of ppo.yml's
 # precise hover recipe.
 default:
@@ -35,5 +37,6 @@ default:
 rwvtol/Helicopter-Hover-v0:
   # The helicopter learns more slowly (its tail rotor sets the yaw): with 4 gradient steps per batched step
   # seed 0 ended 17.8 cm / 0.128 rad off (a 0.145 rad yaw offset), 0 % success, 5 % crashes; with 8 (UTD 0.5)
-  # 100 % success, 8.4 cm / 0.005 rad at 300k, RMS 0.27 m, in about 900 s.
+  # 100 % success, 8.4 cm / 0.005 rad at 300k, RMS 0.27 m, in about 820 s. Seeds 1-4 then showed the recipe
+  # is seed-fragile: 50 / 55 / 0 / 0 % success (two seeds 8-12 cm off, two crashing in 15-40 % of episodes).
   gradient_steps: 8
