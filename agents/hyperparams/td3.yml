@@ -11,7 +11,7 @@
 # Over five training seeds (the README's benchmark) it hovers on every one; it is seed-fragile on the helicopter
 # (below) and does not learn TiltQuad-Hover in 300k steps (0 %, 1.1-1.8 m at 4 or 8 gradient steps).
 # Not yet the recipe: the same settings for 600k steps (curriculum until 0.25) took seed 0 to 100 % strict
-# success, 5.8 mm / 0.0012 rad, in 812 s (held-out strict success 0 % at 300k, 94 % at 350k, 100 % at 500k);
+# success, 5.8 mm / 0.0012 rad, in 812 s (held-out strict success 0 % at 300k and 400k, 94 % at 350k, 100 % at 500k);
 # the other four seeds are still to be trained at that budget.
 # The reward's precision kernel, attitude weight 1.0 and the initial-state curriculum are those of ppo.yml's
 # precise hover recipe.
