@@ -1,4 +1,5 @@
-"""benchmarks/step_rate.py's logic: the README section it writes, its tables, the PPO recipe it measures.
+"""benchmarks/step_rate.py's logic (the README section it writes, its tables, the PPO recipe it measures) and
+benchmarks/offpolicy_loop.py's command line.
 
 Behaviour only: no figure of the benchmark is asserted (speed is measured in the benchmark, not in tests).
 """
