@@ -11,8 +11,9 @@
 # Over five training seeds (the README's benchmark) it hovers on every one; it is seed-fragile on the helicopter
 # (below) and does not learn TiltQuad-Hover in 300k steps (0 %, 1.1-1.8 m at 4 or 8 gradient steps).
 # Not yet the recipe: the same settings for 600k steps (curriculum until 0.25) took seed 0 to 100 % strict
-# success, 5.8 mm / 0.0012 rad, in 812 s (held-out strict success 0 % at 300k and 400k, 94 % at 350k, 100 % at 500k);
-# the other four seeds are still to be trained at that budget.
+# success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to 100 % strict, 1.2 and 1.7 cm, in about 750 s each
+# (20 evaluation episodes each). The held-out evaluations on the way swing (seed 1: 69 % success at 450k, 0 % at
+# 500k), so select_best matters; seeds 3 and 4 are still to be trained at that budget before it ships.
 # The reward's precision kernel, attitude weight 1.0 and the initial-state curriculum are those of ppo.yml's
 # precise hover recipe.
 default:
