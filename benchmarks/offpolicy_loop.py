@@ -85,11 +85,8 @@ def plain_torch_td3(obs_size: int, action_size: int, net: list[int], batch: int,
             width = h
         return nn.Sequential(*layers, nn.Linear(width, n_out))
 
-    actor, q1, q2 = (
-        nn.Sequential(mlp(obs_size, action_size), nn.Tanh()),
-        mlp(obs_size + action_size, 1),
-        mlp(obs_size + action_size, 1),
-    )
+    actor = nn.Sequential(mlp(obs_size, action_size), nn.Tanh())
+    q1, q2 = mlp(obs_size + action_size, 1), mlp(obs_size + action_size, 1)
     targets = [copy.deepcopy(m) for m in (actor, q1, q2)]
     critic_opt = torch.optim.Adam([*q1.parameters(), *q2.parameters()], 1e-3)
     actor_opt = torch.optim.Adam(actor.parameters(), 1e-3)

@@ -3,8 +3,9 @@
 The full budgets take minutes to hours; these runs take the shipped recipe as it is (network, reward, curriculum,
 n-step returns) with a budget a few percent of it, and check that the agent's deterministic return on fixed
 harness episodes beats uniformly random actions on the same episodes. Measured when written (returns over
-the 8 episodes below, random policy -40.3): PPO Hexacopter-Hover after 100k steps -26.9 (18 s), TD3 after
-50k steps -30.8 (about 50 s on an idle core). An agent that learned nothing stays at or below the random level.
+the 8 episodes below, random policy -40.3): PPO Hexacopter-Hover after 100k steps -26.9 (18 s of training), TD3
+after 50k steps -30.8 (102 s, with two training runs sharing the machine). An agent that learned nothing stays
+at or below the random level.
 """
 
 from pathlib import Path
