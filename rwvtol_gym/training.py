@@ -51,6 +51,7 @@ import shutil
 import signal
 import sys
 import threading
+import time
 import uuid
 import warnings
 import zipfile
@@ -854,8 +855,7 @@ def train(cfg: TrainConfig) -> Path:
             )
         if selection is not None and not interrupted.is_set() and progress_callback.last_at != model.num_timesteps:
             # the policy after the last update is a candidate too
-            progress_callback.evaluate_now()
-            model.logger.dump(model.num_timesteps)
+            progress_callback.evaluate_now(write_row=True)
     model.logger.close()  # flushes the tensorboard events
     checkpoint = save_checkpoint(model, out)
     if interrupted.is_set():
@@ -920,8 +920,18 @@ def _harness_progress_callback() -> type:
             self.evaluate_now()
             return True
 
-        def evaluate_now(self) -> None:
-            """Evaluate the current policy, log it and (with a selection) keep it if it is the best so far."""
+        def evaluate_now(self, write_row: bool = False) -> None:
+            """Evaluate the current policy, log it and (with a selection) keep it if it is the best so far.
+
+            Args:
+                write_row: Write the log row now, with this step and time (after training, when no rollout
+                    follows). An off-policy algorithm always does: it writes its rows only every few episodes
+                    and not after its last step, so its evaluations would otherwise share a later row's step and
+                    time, or be lost at the end. An on-policy one writes a row at the end of every rollout,
+                    which carries the evaluation of that rollout.
+            """
+            from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+
             from rwvtol_gym.evaluation import aggregate, evaluate
 
             self.num_timesteps = self.last_at = self.model.num_timesteps
@@ -936,6 +946,12 @@ def _harness_progress_callback() -> type:
             }
             for key in ("success", "strict_success", "final_position_error", "final_attitude_error"):
                 self.logger.record(f"eval/{key}", record[key])
+            if write_row or not isinstance(self.model, OnPolicyAlgorithm):
+                # the step and time as SB3 logs them (whole seconds since this learn() call began)
+                elapsed = (time.time_ns() - self.model.start_time) / 1e9
+                self.logger.record("time/total_timesteps", int(self.num_timesteps), exclude="tensorboard")
+                self.logger.record("time/time_elapsed", int(elapsed), exclude="tensorboard")
+                self.logger.dump(self.num_timesteps)
             if self.selection is not None and self.out is not None:
                 score = Selection.score(record)
                 if self.best is None or score > self.best:

@@ -1,11 +1,12 @@
 """A short run of a shipped recipe learns something: its return rises above a random policy's.
 
-The full budgets take minutes to hours; these runs take the shipped recipe as it is (network, reward, curriculum,
-n-step returns) with a budget a few percent of it, and check that the agent's deterministic return on fixed
-harness episodes beats uniformly random actions on the same episodes. Measured when written (returns over
-the 8 episodes below, random policy -40.3): PPO Hexacopter-Hover after 100k steps -26.9 (18 s of training), TD3
-after 50k steps -30.8 (102 s, with two training runs sharing the machine). An agent that learned nothing stays
-at or below the random level.
+The full budgets take minutes to hours; these runs take each shipped Hexacopter-Hover recipe as it is (network,
+reward, curriculum, n-step returns, observation history, randomised physics) with a budget a few percent of it,
+and check that the agent's deterministic return on fixed harness episodes, on the env of its recipe, beats
+uniformly random actions on the same episodes. Measured (returns over the 8 episodes below, with three or four
+training runs sharing the machine): PPO after 100k steps -26.9 (random actions -40.3; 18 s of training), TD3
+after 50k steps -26.8 (-40.3; 75 s), SAC after 50k steps -18.2 (-40.3; 115 s), PPO-DR after 100k steps -27.6
+(-40.6 on its randomised episodes; 17 s). An agent that learned nothing stays at or below the random level.
 """
 
 from pathlib import Path
@@ -19,7 +20,7 @@ from rwvtol_gym.training import TrainConfig, load_agent, load_hyperparams, train
 ROOT = Path(__file__).resolve().parent.parent
 ENV = "rwvtol/Hexacopter-Hover-v1"
 SEEDS = list(range(10000, 10008))
-MARGIN = 5.0  # return units; the measured gaps are 13.4 (PPO) and 9.5 (TD3)
+MARGIN = 5.0  # return units; the measured gaps are 13.0 to 22.1
 
 
 class UniformRandomPolicy:
@@ -36,9 +37,12 @@ def mean_return(policy, env_kwargs) -> float:
     return float(np.mean([m.episode_return for m in evaluate(policy, ENV, SEEDS, env_kwargs=env_kwargs)]))
 
 
-@pytest.mark.parametrize(("algo", "steps"), [("ppo", 100_000), ("td3", 50_000)])
-def test_a_short_run_of_the_shipped_recipe_beats_random_actions(tmp_path, algo, steps):
-    hp = load_hyperparams(ROOT / "agents" / "hyperparams" / f"{algo}.yml", ENV, algo)
+@pytest.mark.parametrize(
+    ("recipe", "algo", "steps"),
+    [("ppo", "ppo", 100_000), ("td3", "td3", 50_000), ("sac", "sac", 50_000), ("ppo-dr", "ppo", 100_000)],
+)
+def test_a_short_run_of_the_shipped_recipe_beats_random_actions(tmp_path, recipe, algo, steps):
+    hp = load_hyperparams(ROOT / "agents" / "hyperparams" / f"{recipe}.yml", ENV, algo)
     hp.pop("select_best", None)
     hp |= {"eval_freq": 10**9, "checkpoint_freq": 10**9}  # no evaluations or checkpoints inside the short run
     cfg = TrainConfig(
@@ -48,4 +52,4 @@ def test_a_short_run_of_the_shipped_recipe_beats_random_actions(tmp_path, algo, 
     agent = load_agent(train(cfg))
     trained = mean_return(agent, agent.env_kwargs)
     random = mean_return(UniformRandomPolicy(agent.model.action_space.shape[0]), agent.env_kwargs)
-    assert trained > random + MARGIN, f"{algo}: return {trained:.1f} after {steps} steps, random actions {random:.1f}"
+    assert trained > random + MARGIN, f"{recipe}: return {trained:.1f} after {steps} steps, random actions {random:.1f}"

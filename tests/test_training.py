@@ -220,6 +220,26 @@ def test_select_best_ships_the_best_held_out_snapshot(tmp_path):
     assert not set(evaluation["seeds"]) & set(range(SELECTION_SEED, SELECTION_SEED + 2))
 
 
+@pytest.mark.parametrize("algo", ["ppo", "td3"])
+def test_the_last_evaluation_is_a_progress_row_with_its_time(tmp_path, algo):
+    # The harness evaluation on the run's last step (steps 512 of 512 here) must reach progress.csv with its step
+    # and time: time_to_hover.py reads the time to a precision target from these rows. An off-policy algorithm
+    # writes its log rows only every few episodes, so that evaluation used to be recorded and never written.
+    import csv
+
+    out = tmp_path / "run"
+    hp = yaml.safe_load(tiny_hyperparams(tmp_path, algo).read_text())
+    hp["default"]["select_best"] = {"episodes": 1}
+    path = tmp_path / "select.yml"
+    path.write_text(yaml.safe_dump(hp))
+    r = run_train("--algo", algo, "--env", ENV, "--timesteps", "512", "--hyperparams", str(path), "--out", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    with (out / "progress.csv").open() as fh:
+        evaluations = [row for row in csv.DictReader(fh) if row.get("eval/final_position_error")]
+    assert [int(float(row["time/total_timesteps"])) for row in evaluations] == [256, 512]
+    assert all(float(row["time/time_elapsed"]) >= 0.0 for row in evaluations)
+
+
 def test_select_best_entry_is_checked():
     from rwvtol_gym.training import Selection
 
