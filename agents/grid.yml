@@ -29,5 +29,14 @@ grid:
   - algorithms: [td3]
     seeds: [0, 1, 2, 3, 4]
     envs: [rwvtol/Hexacopter-Hover-v1, rwvtol/Helicopter-Hover-v0]
+  # The randomised agents (issue 14): one training seed per env, five on Helicopter-Hover
   - algorithms: [ppo-dr]
-    envs: [rwvtol/Hexacopter-Hover-v1]
+    envs:
+      - rwvtol/Hexacopter-Hover-v1
+      - rwvtol/TiltQuad-Hover-v0
+      - rwvtol/Hexacopter-Track-v1
+      - rwvtol/TiltQuad-Track-v0
+      - rwvtol/Helicopter-Track-v0
+  - algorithms: [ppo-dr]
+    seeds: [0, 1, 2, 3, 4]
+    envs: [rwvtol/Helicopter-Hover-v0]

@@ -19,7 +19,7 @@ default:
   policy_kwargs: {net_arch: [64, 64], log_std_init: -1.5, activation_fn: tanh}
   eval_freq: 200000
   checkpoint_freq: 250000
-rwvtol/Hexacopter-Hover-v1:
+rwvtol/Hexacopter-Hover-v1: &dr_precise_hover
   # Memory and the precise Hover recipe of ppo.yml: the policy sees its last 8 observations (80 ms of rotor
   # speeds, velocities and rates: how this airframe answers its commands, from which the mass and thrust it
   # flies can be inferred), the best snapshot is chosen on held-out randomised episodes. The memoryless
@@ -35,9 +35,32 @@ rwvtol/Hexacopter-Hover-v1:
   eval_freq: 100000
   env_kwargs:
     reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
-    disturbances:
+    disturbances: &mismatch
       mass_range: 0.2
       inertia_range: 0.2
       thrust_coefficient_range: 0.2
       drag_coefficient_range: 0.2
       arm_length_range: 0.2
+# The other five envs (issue 14): each env's recipe of ppo.yml, with the same memory (8 stacked observations),
+# the same randomisation and the best snapshot on held-out randomised episodes.
+rwvtol/TiltQuad-Hover-v0:
+  <<: *dr_precise_hover
+  n_timesteps: 4000000
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh}
+  checkpoint_freq: 500000
+rwvtol/Helicopter-Hover-v0:
+  # ppo.yml's helicopter recipe is the defaults (the precise one degraded two of three seeds there)
+  n_timesteps: 3000000
+  frame_stack: 8
+  select_best: {episodes: 16}
+  eval_freq: 100000
+  env_kwargs: {disturbances: *mismatch}
+rwvtol/Hexacopter-Track-v1: &dr_track
+  n_timesteps: 5000000
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -1.5, activation_fn: tanh}
+  frame_stack: 8
+  select_best: {episodes: 16}
+  eval_freq: 250000
+  env_kwargs: {disturbances: *mismatch}
+rwvtol/TiltQuad-Track-v0: *dr_track
+rwvtol/Helicopter-Track-v0: *dr_track

@@ -51,4 +51,8 @@ rwvtol/Helicopter-Hover-v0:
   # seed 0 ended 17.8 cm / 0.128 rad off (a 0.145 rad yaw offset), 0 % success, 5 % crashes; with 8 (UTD 0.5)
   # 100 % success, 8.4 cm / 0.005 rad at 300k, RMS 0.27 m, in about 820 s. Seeds 1-4 then showed the recipe
   # is seed-fragile: 50 / 55 / 0 / 0 % success (two seeds 8-12 cm off, two crashing in 15-40 % of episodes).
+  # Not yet shipped: 600k steps (curriculum until 0.25, as Hexacopter-Hover) on the two seeds that failed,
+  # 3 and 4 (20 episodes, seeds 10000..): 70 % / 45 % strict, 2.2 cm (its best held-out snapshot, 350k) and
+  # 100 % / 0 % strict, 5.6 cm / 0.0013 rad (550k), against 0 % at 300k; about 2,800 s each with three or four
+  # runs sharing the machine. Seeds 0-2 are still to be retrained at that budget.
   gradient_steps: 8

@@ -5,7 +5,7 @@
 #     --conf-file agents/hyperparams/zoo/ppo-dr.yml
 rwvtol/Helicopter-Hover-v0:
   n_envs: 32
-  n_timesteps: 1000000
+  n_timesteps: 3000000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
   n_steps: 128
@@ -17,9 +17,11 @@ rwvtol/Helicopter-Hover-v0:
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+  frame_stack: 8
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}}
 rwvtol/Helicopter-Track-v0:
   n_envs: 32
-  n_timesteps: 1000000
+  n_timesteps: 5000000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
   n_steps: 128
@@ -30,7 +32,9 @@ rwvtol/Helicopter-Track-v0:
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-1.5, activation_fn=nn.Tanh)
+  frame_stack: 8
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}}
 rwvtol/Hexacopter-Hover-v1:
   n_envs: 32
   n_timesteps: 3000000
@@ -52,7 +56,7 @@ rwvtol/Hexacopter-Hover-v1:
   env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/Hexacopter-Track-v1:
   n_envs: 32
-  n_timesteps: 1000000
+  n_timesteps: 5000000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
   n_steps: 128
@@ -63,24 +67,31 @@ rwvtol/Hexacopter-Track-v1:
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-1.5, activation_fn=nn.Tanh)
+  frame_stack: 8
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}}
 rwvtol/TiltQuad-Hover-v0:
   n_envs: 32
-  n_timesteps: 1000000
+  n_timesteps: 4000000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
   n_steps: 128
   batch_size: 1024
   n_epochs: 10
-  learning_rate: 0.0003
+  learning_rate: lin_0.0003
   gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-3.0, activation_fn=nn.Tanh)
+  use_sde: true
+  sde_sample_freq: 8
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  frame_stack: 8
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/TiltQuad-Track-v0:
   n_envs: 32
-  n_timesteps: 1000000
+  n_timesteps: 5000000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
   n_steps: 128
@@ -91,4 +102,6 @@ rwvtol/TiltQuad-Track-v0:
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-1.5, activation_fn=nn.Tanh)
+  frame_stack: 8
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}}
