@@ -3,10 +3,11 @@
 The full budgets take minutes to hours; these runs take each shipped Hexacopter-Hover recipe as it is (network,
 reward, curriculum, n-step returns, observation history, randomised physics) with a budget a few percent of it,
 and check that the agent's deterministic return on fixed harness episodes, on the env of its recipe, beats
-uniformly random actions on the same episodes. Measured (returns over the 8 episodes below, with three or four
-training runs sharing the machine): PPO after 100k steps -26.9 (random actions -40.3; 18 s of training), TD3
-after 50k steps -26.8 (-40.3; 75 s), SAC after 50k steps -18.2 (-40.3; 115 s), PPO-DR after 100k steps -27.6
-(-40.6 on its randomised episodes; 17 s). An agent that learned nothing stays at or below the random level.
+uniformly random actions on the same episodes. Measured (returns over the 8 episodes below; the TD3, SAC and
+PPO-DR times with three or four training runs sharing the machine): PPO after 100k steps -26.9 (random
+actions -40.3; 18 s of training), TD3 after 50k steps -26.8 (-40.3; 75 s), SAC after 50k steps -18.2 (-40.3;
+115 s), PPO-DR after 100k steps -27.6 (-40.6 on its randomised episodes; 17 s). An agent that learned nothing
+stays at or below the random level.
 """
 
 from pathlib import Path
