@@ -8,8 +8,9 @@
 # - 3-step returns (n_steps: 3, SB3's NStepReplayBuffer): 100 % success at 200k steps, 2.3 cm / 0.003 rad at
 #   300k, in about 390 s of training. Value information travels three steps per backup instead of one,
 #   which is what a low update-to-data ratio lacks.
-# Over five training seeds (the README's benchmark) it hovers on every one; it is seed-fragile on the helicopter
-# (below) and does not learn TiltQuad-Hover in 300k steps (0 %, 1.1-1.8 m at 4 or 8 gradient steps).
+# Over five training seeds (the README's benchmark) it hovers on every one; at 300k steps it is seed-fragile on the
+# helicopter, which therefore runs 600k (below), and it does not learn TiltQuad-Hover in 300k steps (0 %, 1.1-1.8 m
+# at 4 or 8 gradient steps).
 # On TiltQuad-Hover the tilt-rate actions integrate into the tilt angles, so a biased actor output drifts the
 # tilts; a prototype that made the tilt actions angle commands through a servo (tilt rate (α_cmd − α)/0.05 s,
 # clipped) did not help: 0 % success, 1.1 m / 0.27 rad after 300k steps (not kept).
@@ -49,10 +50,11 @@ rwvtol/Hexacopter-Hover-v1:
 rwvtol/Helicopter-Hover-v0:
   # The helicopter learns more slowly (its tail rotor sets the yaw): with 4 gradient steps per batched step
   # seed 0 ended 17.8 cm / 0.128 rad off (a 0.145 rad yaw offset), 0 % success, 5 % crashes; with 8 (UTD 0.5)
-  # 100 % success, 8.4 cm / 0.005 rad at 300k, RMS 0.27 m, in about 820 s. Seeds 1-4 then showed the recipe
-  # is seed-fragile: 50 / 55 / 0 / 0 % success (two seeds 8-12 cm off, two crashing in 15-40 % of episodes).
-  # Not yet shipped: 600k steps (curriculum until 0.25, as Hexacopter-Hover) on the two seeds that failed,
-  # 3 and 4 (20 episodes, seeds 10000..): 70 % / 45 % strict, 2.2 cm (its best held-out snapshot, 350k) and
-  # 100 % / 0 % strict, 5.6 cm / 0.0013 rad (550k), against 0 % at 300k; about 2,800 s each with three or four
-  # runs sharing the machine. Seeds 0-2 are still to be retrained at that budget.
+  # 100 % success, 8.4 cm / 0.005 rad at 300k, RMS 0.27 m. At 300k steps the recipe was seed-fragile: 100 / 50
+  # / 55 / 0 / 0 % success over seeds 0-4 (two seeds 8-12 cm off, two crashing in 15-40 % of episodes). At 600k
+  # steps with the full initial states from 25 % of the run (as Hexacopter-Hover), 20 episodes each (seeds
+  # 10000..): 100 / 100 / 100 / 70 / 100 % success, strict 0 / 100 / 0 / 45 / 0 %, final error 4.4 / 1.4 / 4.2 /
+  # 2.2 / 5.6 cm; about 2,000 s a run with two runs sharing the machine.
+  n_timesteps: 600000
+  curriculum: {start: 0.1, until: 0.25}
   gradient_steps: 8

@@ -7,7 +7,7 @@ env_kwargs:
     attitude: 1.0
 seed: 2
 n_envs: 16
-timesteps: 300000
+timesteps: 600000
 normalize:
   norm_obs: true
   norm_reward: false
@@ -33,7 +33,7 @@ hyperparams:
     - 128
 curriculum:
   start: 0.1
-  until: 0.5
+  until: 0.25
 select_best:
   episodes: 16
   eval_freq: 50000
