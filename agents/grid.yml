@@ -25,18 +25,16 @@ grid:
       - rwvtol/TiltQuad-Hover-v0
   - algorithms: [sac]
     envs: [rwvtol/TiltQuad-Hover-v0, rwvtol/Hexacopter-Hover-v1]
-  # The off-policy recipe (300k steps, n-step returns) on five training seeds
+  # The off-policy recipe (n-step returns; 600k steps on these two envs) on five training seeds
   - algorithms: [td3]
     seeds: [0, 1, 2, 3, 4]
     envs: [rwvtol/Hexacopter-Hover-v1, rwvtol/Helicopter-Hover-v0]
-  # The randomised agents (issue 14): one training seed per env, five on Helicopter-Hover
+  # The randomised agents (issue 14): five training seeds on three envs, one on the others
   - algorithms: [ppo-dr]
     envs:
-      - rwvtol/Hexacopter-Hover-v1
       - rwvtol/TiltQuad-Hover-v0
       - rwvtol/Hexacopter-Track-v1
-      - rwvtol/TiltQuad-Track-v0
       - rwvtol/Helicopter-Track-v0
   - algorithms: [ppo-dr]
     seeds: [0, 1, 2, 3, 4]
-    envs: [rwvtol/Helicopter-Hover-v0]
+    envs: [rwvtol/Helicopter-Hover-v0, rwvtol/TiltQuad-Track-v0, rwvtol/Hexacopter-Hover-v1]
