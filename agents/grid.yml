@@ -29,12 +29,13 @@ grid:
   - algorithms: [td3]
     seeds: [0, 1, 2, 3, 4]
     envs: [rwvtol/Hexacopter-Hover-v1, rwvtol/Helicopter-Hover-v0]
-  # The randomised agents (issue 14): five training seeds on three envs, one on the others
+  # The randomised agents (issue 14): five training seeds on four envs, one on the others
   - algorithms: [ppo-dr]
-    envs:
-      - rwvtol/TiltQuad-Hover-v0
-      - rwvtol/Hexacopter-Track-v1
-      - rwvtol/Helicopter-Track-v0
+    envs: [rwvtol/TiltQuad-Hover-v0, rwvtol/Hexacopter-Track-v1]
   - algorithms: [ppo-dr]
     seeds: [0, 1, 2, 3, 4]
-    envs: [rwvtol/Helicopter-Hover-v0, rwvtol/TiltQuad-Track-v0, rwvtol/Hexacopter-Hover-v1]
+    envs:
+      - rwvtol/Helicopter-Hover-v0
+      - rwvtol/TiltQuad-Track-v0
+      - rwvtol/Hexacopter-Hover-v1
+      - rwvtol/Helicopter-Track-v0

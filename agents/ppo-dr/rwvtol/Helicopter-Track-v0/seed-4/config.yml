@@ -1,0 +1,38 @@
+algo: ppo
+env_id: rwvtol/Helicopter-Track-v0
+env_kwargs:
+  disturbances:
+    mass_range: 0.2
+    inertia_range: 0.2
+    thrust_coefficient_range: 0.2
+    drag_coefficient_range: 0.2
+    arm_length_range: 0.2
+seed: 4
+n_envs: 32
+timesteps: 5000000
+normalize:
+  norm_obs: true
+  norm_reward: true
+  clip_obs: 10.0
+action_noise: null
+policy: MlpPolicy
+frame_stack: 8
+hyperparams:
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch:
+    - 128
+    - 128
+    log_std_init: -1.5
+    activation_fn: tanh
+curriculum: null
+select_best:
+  episodes: 16
+  eval_freq: 250000
