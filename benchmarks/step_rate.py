@@ -122,6 +122,83 @@ def vector_env_rate(env_id: str, num_envs: int, steps: int, repeats: int) -> tup
     return statistics.median(wall), statistics.median(cpu)
 
 
+def single_step_layers(env_id: str, steps: int, repeats: int) -> dict[str, float | None]:
+    """CPU µs per single-env step, layer by layer from ``gym.make``'s wrappers down to the compiled step.
+
+    Each layer flies ``steps`` steps of a hover at the trim action from the nominal initial state (so that no
+    episode ends inside a timing), median of ``repeats`` interleaved runs: ``gym.make`` (the default wrappers),
+    ``env.step`` (the env alone: the action checks and the ``info`` dict), ``sim.advance`` (the Python around the
+    compiled call: the buffers and its 18 arguments), the compiled call through numba's dispatcher, and the same
+    call through its compiled entry point, which skips the dispatcher's typing of the arguments (``None`` where
+    numba does not expose it). The differences between layers are what each costs.
+    """
+    env = gym.make(env_id)
+    core = env.unwrapped
+    sim = core.sim
+    action = sim.trim_action.astype(np.float32)
+    batch = action[None]
+
+    def kernel_call() -> tuple[Any, tuple[Any, ...]]:
+        return sim.control_step_call(batch, np.empty((1, sim._obs_base_size), np.float32), core._out, core._reason)
+
+    kernel, args = kernel_call()
+    kernel(*args)  # compile (or load) outside the timing
+    try:
+        entry = kernel.overloads[tuple(numba.typeof(a) for a in args)].entry_point
+    except (AttributeError, KeyError):
+        entry = None
+    layers = {"gym.make": env.step, "env.step": core.step, "sim.advance": None, "compiled, dispatched": kernel}
+    if entry is not None:
+        layers["compiled, no dispatch"] = entry
+    times: dict[str, list[float]] = {name: [] for name in layers}
+    for _ in range(repeats):
+        for name, fn in layers.items():  # interleaved, so that a change in the machine's load reaches each
+            env.reset(seed=0, options={"initial_state": "nominal"})
+            _, args = kernel_call()  # the sim's buffers after the reset, built outside the timing
+            c0 = time.process_time()
+            if name in ("gym.make", "env.step"):
+                for _ in range(steps):
+                    fn(action)
+            elif name == "sim.advance":
+                for _ in range(steps):
+                    sim.advance(batch, core._out, core._reason)
+            else:
+                for _ in range(steps):
+                    fn(*args)
+            times[name].append((time.process_time() - c0) / steps * 1e6)
+    env.close()
+    out: dict[str, float | None] = {name: statistics.median(t) for name, t in times.items()}
+    out.setdefault("compiled, no dispatch", None)
+    return out
+
+
+def layers_report(steps: int, repeats: int) -> str:
+    """The single-env step split into layers (see :func:`single_step_layers`), per vehicle."""
+    lines = [
+        f"Single env, where a step's CPU time goes ({steps} steps of a hover at the trim action per layer, median of "
+        f"{repeats} interleaved runs; each column adds one layer around the one to its right; µs per step):\n",
+        "| env | gym.make | env.step | sim.advance | compiled, dispatched | compiled, no dispatch | wrappers "
+        "| env shell (checks, info) | advance's Python | numba dispatch |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for env_id in VEHICLE_IDS:
+        t = single_step_layers(env_id, steps, repeats)
+        bare = t["compiled, no dispatch"]
+        cells = [
+            t["gym.make"],
+            t["env.step"],
+            t["sim.advance"],
+            t["compiled, dispatched"],
+            bare,
+            t["gym.make"] - t["env.step"],
+            t["env.step"] - t["sim.advance"],
+            t["sim.advance"] - t["compiled, dispatched"],
+            None if bare is None else t["compiled, dispatched"] - bare,
+        ]
+        lines.append(f"| {env_id} | " + " | ".join("–" if c is None else f"{c:.2f}" for c in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def compile_times(env_id: str) -> tuple[float, float]:
     """Seconds from a fresh interpreter's import to its first env step: empty numba cache, then filled."""
     code = (
@@ -630,6 +707,7 @@ def main() -> None:
             rates, reference = measure(env_id, sizes, args.quick, args.repeats), None
         print_rows(env_id, rates, reference)
         measured[env_id] = rates
+    print("\n" + layers_report(500 if args.quick else 2000, args.repeats), end="", flush=True)
     print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
     if args.randomised:
         print("\n" + randomised_report(args.quick, args.repeats), end="", flush=True)

@@ -68,28 +68,37 @@ def vee(S: ArrayLike) -> np.ndarray:
     )
 
 
-def rot_x(angle: ArrayLike) -> np.ndarray:
-    """Elementary rotation about x by ``angle`` (rad), shape ``(..., 3, 3)``."""
+def _elementary_rotation(angle: ArrayLike, axis: int) -> np.ndarray:
+    """Rotation about body axis ``axis`` (0, 1, 2 = x, y, z) by ``angle`` (rad), shape ``(..., 3, 3)``.
+
+    Filled in place rather than stacked from nine arrays: a reset draws its attitudes one episode at a time,
+    where the stacking was most of the cost.
+    """
     a = np.asarray(angle, dtype=float)
     c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([o, z, z, z, c, -s, z, s, c], axis=-1).reshape(a.shape + (3, 3))
+    i, j = (axis + 1) % 3, (axis + 2) % 3  # the rotated plane, in the right-handed order
+    R = np.zeros(a.shape + (3, 3))
+    R[..., axis, axis] = 1.0
+    R[..., i, i] = c
+    R[..., i, j] = -s
+    R[..., j, i] = s
+    R[..., j, j] = c
+    return R
+
+
+def rot_x(angle: ArrayLike) -> np.ndarray:
+    """Elementary rotation about x by ``angle`` (rad), shape ``(..., 3, 3)``."""
+    return _elementary_rotation(angle, 0)
 
 
 def rot_y(angle: ArrayLike) -> np.ndarray:
     """Elementary rotation about y by ``angle`` (rad), shape ``(..., 3, 3)``."""
-    a = np.asarray(angle, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([c, z, s, z, o, z, -s, z, c], axis=-1).reshape(a.shape + (3, 3))
+    return _elementary_rotation(angle, 1)
 
 
 def rot_z(angle: ArrayLike) -> np.ndarray:
     """Elementary rotation about z by ``angle`` (rad), shape ``(..., 3, 3)``."""
-    a = np.asarray(angle, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([c, -s, z, s, c, z, z, z, o], axis=-1).reshape(a.shape + (3, 3))
+    return _elementary_rotation(angle, 2)
 
 
 def quat_to_rot(q: ArrayLike) -> np.ndarray:
@@ -114,43 +123,24 @@ def rot_to_quat(R: ArrayLike) -> np.ndarray:
     """Unit quaternion of a rotation matrix, with ``q0 >= 0`` (one of the double cover).
 
     Uses Shepperd's method: the largest of the four diagonal combinations is the pivot, which keeps the
-    division well conditioned for every rotation.
+    division well conditioned for every rotation (the compiled row kernel
+    :func:`rwvtol_gym.vehicles._compiled.rotation_to_quaternion`).
 
     Args:
         R: Rotation matrices, shape ``(..., 3, 3)``.
 
     Returns:
         Quaternions, shape ``(..., 4)``.
+
+    Raises:
+        ValueError: If ``R`` is not of shape ``(..., 3, 3)``.
     """
-    R = np.asarray(R, dtype=float)
-    batch = R.shape[:-2]
-    Rf = R.reshape((-1, 3, 3))
-    tr = np.trace(Rf, axis1=1, axis2=2)
-    d = np.stack([tr, Rf[:, 0, 0], Rf[:, 1, 1], Rf[:, 2, 2]], axis=1)
-    pivot = np.argmax(d, axis=1)
-    q = np.empty((Rf.shape[0], 4))
-    for k in range(4):
-        m = pivot == k
-        if not np.any(m):
-            continue
-        r = Rf[m]
-        if k == 0:
-            s = 2.0 * np.sqrt(1.0 + tr[m])
-            q[m] = np.stack(
-                [0.25 * s, (r[:, 2, 1] - r[:, 1, 2]) / s, (r[:, 0, 2] - r[:, 2, 0]) / s,
-                 (r[:, 1, 0] - r[:, 0, 1]) / s], axis=1)  # fmt: skip
-        else:
-            i = k - 1
-            j, k2 = (i + 1) % 3, (i + 2) % 3
-            s = 2.0 * np.sqrt(1.0 + r[:, i, i] - r[:, j, j] - r[:, k2, k2])
-            qq = np.empty((r.shape[0], 4))
-            qq[:, 0] = (r[:, k2, j] - r[:, j, k2]) / s
-            qq[:, 1 + i] = 0.25 * s
-            qq[:, 1 + j] = (r[:, j, i] + r[:, i, j]) / s
-            qq[:, 1 + k2] = (r[:, k2, i] + r[:, i, k2]) / s
-            q[m] = qq
-    q = np.where(q[:, :1] < 0.0, -q, q)
-    return q.reshape(batch + (4,))
+    R = np.ascontiguousarray(R, dtype=np.float64)
+    if R.ndim < 2 or R.shape[-2:] != (3, 3):
+        raise ValueError(f"rotation matrices must have shape (..., 3, 3), got {R.shape}")
+    q = np.empty(R.shape[:-2] + (4,))
+    _compiled.rotation_rows_to_quaternion(R.reshape(-1), q.reshape(-1))
+    return q
 
 
 def quat_multiply(p: ArrayLike, q: ArrayLike) -> np.ndarray:

@@ -9,6 +9,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env, data_equivalence
 
 import rwvtol_gym
+from rwvtol_gym import spatial
 from rwvtol_gym.envs.core import TERMINATION_REASONS
 
 ENV_IDS = rwvtol_gym.ENV_IDS
@@ -457,6 +458,34 @@ def test_initial_state_scale_scales_the_random_offsets(env_id):
     np.testing.assert_array_equal(full, default.unwrapped.state[:3])  # 1 is the task's own draw, bit for bit
     np.testing.assert_allclose(half - nominal, 0.5 * (full - nominal), rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(none, nominal, atol=1e-15)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("scale", [1.0, 0.37])
+def test_reset_draws_the_documented_uniform_offsets_bit_for_bit(env_id, scale):
+    # The distribution of the docstrings, drawn with rng.uniform from the reset's generator in the documented
+    # order (setpoint angles, then p, v, ZYX angles, ω offsets): the env's one-draw shortcut must give the same bits.
+    env = gym.make(env_id)
+    core = env.unwrapped
+    core.initial_state_scale = scale
+    task, vehicle = core.task, core.sim.vehicle
+    half = np.asarray(task.setpoint_euler_range, dtype=float)
+    for seed in range(20):
+        env.reset(seed=seed)
+        rng = np.random.Generator(np.random.PCG64(seed))  # what gymnasium seeds np_random with
+        setpoint = spatial.euler_zyx_to_rot(rng.uniform(-half, half)) if np.any(half > 0) else np.eye(3)
+        ranges = task.ranges
+        p, v, e, w = (rng.uniform(-scale * np.asarray(r), scale * np.asarray(r))
+                      for r in (ranges.position, ranges.velocity, ranges.euler, ranges.body_rates))  # fmt: skip
+        p = np.asarray(task.nominal.position) + p
+        if task.name == "Hover":
+            p = p + task.trajectory(np.zeros(1)).position[0]
+        state = vehicle.make_state(p, np.asarray(task.nominal.velocity) + v,
+                                   spatial.euler_zyx_to_rot(np.asarray(task.nominal.euler) + e),
+                                   np.asarray(task.nominal.body_rates) + w, core.params)  # fmt: skip
+        np.testing.assert_array_equal(core.sim.state[0], state)
+        base = np.eye(3) if task.setpoint_rotation is None else task.setpoint_rotation
+        np.testing.assert_array_equal(core.sim.setpoint_rotation[0], base @ setpoint)
 
 
 @pytest.mark.parametrize("value", [-0.1, 1.5, "0.5", True, np.nan])

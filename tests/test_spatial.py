@@ -170,3 +170,26 @@ def test_spatial_keeps_its_numpy_results_shapes_and_dtypes(rng):
         spatial.attitude_error(np.eye(3), np.eye(4))
     with pytest.raises(ValueError, match="shape"):
         spatial.normalize_quat(np.ones(3))
+
+
+@pytest.mark.parametrize("axis", [None, 0, 1, 2])
+def test_rot_to_quat_on_each_pivot_of_shepperds_method(rng, axis):
+    # Rotations whose largest of (tr R, R00, R11, R22) is the trace (small angles) or one diagonal entry
+    # (near a half turn about that axis), so every branch of the kernel runs; q0 >= 0 picks one of ±q.
+    if axis is None:
+        R = spatial.euler_zyx_to_rot(rng.uniform(-0.5, 0.5, (50, 3)))
+    else:
+        R = [spatial.rot_x, spatial.rot_y, spatial.rot_z][axis](np.pi - rng.uniform(0.0, 0.3, 50))
+        R = R @ spatial.euler_zyx_to_rot(rng.uniform(-0.1, 0.1, (50, 3)))
+    diag = np.stack([np.trace(R, axis1=1, axis2=2), R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]], axis=1)
+    assert np.all(np.argmax(diag, axis=1) == (0 if axis is None else axis + 1))
+    q = spatial.rot_to_quat(R)
+    assert np.all(q[:, 0] >= 0.0)
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-15)
+    np.testing.assert_allclose(spatial.quat_to_rot(q), R, atol=1e-15)
+    np.testing.assert_array_equal(spatial.rot_to_quat(R[0]), q[0])  # one matrix = a row of the batch
+
+
+def test_rot_to_quat_rejects_a_wrong_shape():
+    with pytest.raises(ValueError, match="rotation matrices must have shape"):
+        spatial.rot_to_quat(np.eye(4))

@@ -79,3 +79,24 @@ def test_offpolicy_loop_times_sb3_and_the_plain_torch_reference():
     assert r.returncode == 0, r.stderr[-2000:]
     assert "    td3 | " in r.stdout  # the algorithm's row of the table
     assert "plain-torch TD3 update:" in r.stdout and "SB3's TD3 runs at" in r.stdout
+
+
+def test_the_single_env_layers_time_one_kernel_call_as_advance_makes_it(step_rate):
+    # The layers time sim.control_step_call's kernel and arguments: calling them advances the sim as advance does.
+    import gymnasium as gym
+    import numpy as np
+
+    layers = step_rate.single_step_layers("rwvtol/Hexacopter-Hover-v1", steps=5, repeats=1)
+    assert set(layers) == {"gym.make", "env.step", "sim.advance", "compiled, dispatched", "compiled, no dispatch"}
+    assert all(v is None or (np.isfinite(v) and v > 0.0) for v in layers.values())
+    a, b = gym.make("rwvtol/Hexacopter-Hover-v1"), gym.make("rwvtol/Hexacopter-Hover-v1")
+    a.reset(seed=1), b.reset(seed=1)
+    sim_a, sim_b = a.unwrapped.sim, b.unwrapped.sim
+    action = sim_a.trim_action[None].astype(np.float32) + np.float32(0.01)
+    obs_a, out_a, reason_a = sim_a.advance(action)
+    obs_b, out_b, reason_b = np.empty_like(obs_a), np.empty_like(out_a), np.empty_like(reason_a)
+    kernel, args = sim_b.control_step_call(action, obs_b, out_b, reason_b)
+    assert kernel(*args)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    np.testing.assert_array_equal(out_a, out_b)
+    np.testing.assert_array_equal(sim_a.state, sim_b.state)

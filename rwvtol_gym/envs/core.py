@@ -418,6 +418,14 @@ class RotorcraftSim:
         self._no_extras = np.zeros((n, 0))
         self._ref_cache: np.ndarray | None = None
         self._level = spatial.euler_zyx_to_rot(np.zeros(3))  # the setpoint rotation of zero Euler offsets
+        # What every reset draws around: the half-widths of the initial state (rows p, v, Euler angles, ω), of the
+        # setpoint's Euler angles, and a Hover task's setpoint position (its trajectory is constant).
+        ranges = self.task.ranges
+        self._initial_half_widths = np.array(
+            [np.asarray(w, dtype=float) for w in (ranges.position, ranges.velocity, ranges.euler, ranges.body_rates)]
+        )
+        self._setpoint_half_range = np.asarray(self.task.setpoint_euler_range, dtype=float)
+        self._setpoint_position = self.task.trajectory(np.zeros(1)).position[0] if self.task.name == "Hover" else None
         # Disturbances: None keeps the nominal code path untouched (bit for bit).
         self.disturbances = disturbances if disturbances is not None and disturbances.active else None
         self.dist: DisturbanceProcess | None = None
@@ -504,27 +512,35 @@ class RotorcraftSim:
         """
         pinned = self.check_reset_options(options)  # before any draw: a rejected reset leaves no trace
         v = self.vehicle
-        nom, rng_ = self.task.nominal, self.task.ranges
-        half = np.asarray(self.task.setpoint_euler_range)
+        nom = self.task.nominal
+        half, widths = self._setpoint_half_range, self._initial_half_widths
         random_setpoint = bool(np.any(half > 0))
         base = np.eye(3) if self.task.setpoint_rotation is None else self.task.setpoint_rotation
-        ref0 = self.task.trajectory(np.zeros(1))
+        # ``rng.uniform(low, high)`` is ``low + (high − low)·u`` of the next doubles u of ``rng.random``: one
+        # draw of every double a row needs, then that arithmetic, gives the same numbers at a fraction of the
+        # cost of five calls (tests/test_envs_reset.py checks it against rng.uniform).
+        scale = self._initial_state_scale
+        low, high = -scale * widths, scale * widths
+        draws = (3 if random_setpoint else 0) + (0 if pinned is not None else widths.size)
         for row, rng in zip(rows, rngs, strict=True):
+            u = rng.random(draws) if draws else None
             # A fixed setpoint's R(0, 0, 0) is the same matrix every episode: computed once (self._level).
-            euler_rotation = spatial.euler_zyx_to_rot(rng.uniform(-half, half)) if random_setpoint else self._level
+            if random_setpoint:
+                euler_rotation = spatial.euler_zyx_to_rot(-half + (half - -half) * u[:3])
+                u = u[3:]
+            else:
+                euler_rotation = self._level
             self.setpoint_rotation[row] = base @ euler_rotation
             if isinstance(pinned, str):
-                offsets = [np.zeros(3)] * 4
+                offsets = np.zeros_like(widths)
             elif pinned is not None:
                 self.state[row] = pinned
                 continue
             else:
-                scale = self._initial_state_scale
-                offsets = [rng.uniform(-scale * np.asarray(w), scale * np.asarray(w)) for w in
-                           (rng_.position, rng_.velocity, rng_.euler, rng_.body_rates)]  # fmt: skip
+                offsets = low + (high - low) * u.reshape(widths.shape)
             p = np.asarray(nom.position) + offsets[0]
-            if self.task.name == "Hover":
-                p = p + ref0.position[0]
+            if self._setpoint_position is not None:
+                p = p + self._setpoint_position
             vel = np.asarray(nom.velocity) + offsets[1]
             R = spatial.euler_zyx_to_rot(np.asarray(nom.euler) + offsets[2])
             w = np.asarray(nom.body_rates) + offsets[3]
@@ -639,21 +655,34 @@ class RotorcraftSim:
             ValueError: If an action is not finite (then nothing has changed).
         """
         n = self.num_envs
-        ref = self._ref_cache
-        if ref is None:  # the reference at the new time, (steps + 1)·control_dt, as self.t after the step
-            ref = self._reference_rows(t=(self.steps + 1) * self.control_dt)
         obs = np.empty((n, self._obs_base_size), dtype=np.float32)
         if out is None:
             out = np.empty((9, n))
         if reason is None:
             reason = np.empty(n, dtype=np.int64)
-        threads = integrators.PARALLEL_MIN_ROWS
-        kernel = _CONTROL_STEPS[self._kernel_key][1 if threads is not None and n >= threads else 0]
-        if not kernel(self.state, action, self.prev_action, self.steps, self._action_map, self._pvec, self._param_rows,
-                      self.physics_dt, self.substeps, self._extras_index, ref, self._obs_high64, self._constants, obs,
-                      out, reason, self._diverged, self._work_width):  # fmt: skip
+        kernel, args = self.control_step_call(action, obs, out, reason)
+        if not kernel(*args):
             raise ValueError("action must be finite (got NaN or inf)")
         return obs, out, reason
+
+    def control_step_call(
+        self, action: np.ndarray, obs: np.ndarray, out: np.ndarray, reason: np.ndarray
+    ) -> tuple[Any, tuple[Any, ...]]:
+        """The compiled fused step of :meth:`advance` and its arguments, uncalled.
+
+        :meth:`advance` calls ``kernel(*args)``; ``benchmarks/step_rate.py`` times the call alone, to tell the
+        compiled step from the Python around it and from numba's dispatch of its arguments.
+        """
+        n = self.num_envs
+        ref = self._ref_cache
+        if ref is None:  # the reference at the new time, (steps + 1)·control_dt, as self.t after the step
+            ref = self._reference_rows(t=(self.steps + 1) * self.control_dt)
+        threads = integrators.PARALLEL_MIN_ROWS
+        kernel = _CONTROL_STEPS[self._kernel_key][1 if threads is not None and n >= threads else 0]
+        args = (self.state, action, self.prev_action, self.steps, self._action_map, self._pvec, self._param_rows,
+                self.physics_dt, self.substeps, self._extras_index, ref, self._obs_high64, self._constants, obs, out,
+                reason, self._diverged, self._work_width)  # fmt: skip
+        return kernel, args
 
     def _step_general(
         self, action: np.ndarray, frozen: np.ndarray | None

@@ -151,6 +151,9 @@ class RotorcraftEnv(SimShell, gym.Env):
         # Buffers of the compiled step's reward terms and termination reason: read into Python values at once.
         self._out = np.empty((9, 1))
         self._reason = np.empty(1, dtype=np.int64)
+        # Whether a step can take the one-call path (fixed at construction), and the action shape it checks.
+        self._one_call = self.sim.fused and not self.sim.integral_observation
+        self._action_shape = self.action_space.shape
 
     # --- public maps a controller uses ----------------------------------------------------------------------
     def action_to_command(self, action: np.ndarray) -> np.ndarray:
@@ -202,9 +205,8 @@ class RotorcraftEnv(SimShell, gym.Env):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         sim = self.sim
         if (
-            sim.fused and not sim.integral_observation and type(action) is np.ndarray
-            and action.dtype in _FLOAT_DTYPES and action.shape == self.action_space.shape
-            and action.flags.c_contiguous
+            self._one_call and type(action) is np.ndarray and action.dtype in _FLOAT_DTYPES
+            and action.shape == self._action_shape and action.flags.c_contiguous
         ):  # fmt: skip
             # The common case in one compiled call (which rejects a non-finite action before changing
             # anything), and the info dict straight from its output: this is most of a step's cost otherwise.

@@ -136,6 +136,40 @@ def quaternion_rows_to_rotation(q: np.ndarray, out: np.ndarray) -> None:
             out[i, j] = R[j]
 
 
+@row_kernel
+def rotation_to_quaternion(R: np.ndarray, k: int, q: np.ndarray, m: int) -> None:
+    """The unit quaternion (``q0 >= 0``) of the row-major rotation ``R[k:k+9]`` into ``q[m:m+4]``, by Shepperd.
+
+    The pivot is the largest of ``(tr R, R00, R11, R22)`` (the first on a tie), which keeps the division by
+    ``s`` well conditioned for every rotation; :func:`rwvtol_gym.spatial.rot_to_quat` is its batch form.
+    """
+    r00, r01, r02 = R[k], R[k + 1], R[k + 2]
+    r10, r11, r12 = R[k + 3], R[k + 4], R[k + 5]
+    r20, r21, r22 = R[k + 6], R[k + 7], R[k + 8]
+    tr = r00 + r11 + r22
+    if tr >= r00 and tr >= r11 and tr >= r22:
+        s = 2.0 * math.sqrt(1.0 + tr)
+        q0, q1, q2, q3 = 0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s
+    elif r00 >= r11 and r00 >= r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        q0, q1, q2, q3 = (r21 - r12) / s, 0.25 * s, (r10 + r01) / s, (r20 + r02) / s
+    elif r11 >= r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r22 - r00)
+        q0, q1, q2, q3 = (r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r21 + r12) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        q0, q1, q2, q3 = (r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s
+    sign = -1.0 if q0 < 0.0 else 1.0
+    q[m], q[m + 1], q[m + 2], q[m + 3] = sign * q0, sign * q1, sign * q2, sign * q3
+
+
+@row_kernel
+def rotation_rows_to_quaternion(R: np.ndarray, out: np.ndarray) -> None:
+    """:func:`rotation_to_quaternion` of each row-major 3×3 matrix ``R[9n:9n+9]`` into ``out[4n:4n+4]`` (flat)."""
+    for n in range(R.shape[0] // 9):
+        rotation_to_quaternion(R, 9 * n, out, 4 * n)
+
+
 @row_loop
 def project_rotation_rows_svd(x: np.ndarray) -> None:
     """Replace each row-major 3×3 matrix ``x[9n:9n+9]`` of the flat array ``x`` by its nearest rotation, by SVD.
@@ -213,6 +247,18 @@ def geodesic_angle_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """:func:`geodesic_angle` of the matrices ``a[9n:9n+9]``, ``b[9n:9n+9]`` (flat arrays) into ``out[n]``."""
     for n in range(out.shape[0]):
         out[n] = geodesic_angle(a, 9 * n, b, 9 * n)
+
+
+def concatenate_blocks(blocks: list[np.ndarray]) -> np.ndarray:
+    """State blocks ``(..., k_i)`` broadcast to their common batch shape and joined along the last axis.
+
+    The vehicles' ``make_state``; one state row (every block 1-D, as each reset builds) needs no broadcasting,
+    which would cost more than the rest of the call.
+    """
+    batch = np.broadcast_shapes(*(b.shape[:-1] for b in blocks))
+    if not batch:
+        return np.concatenate(blocks)
+    return np.concatenate([np.broadcast_to(b, batch + b.shape[-1:]) for b in blocks], axis=-1)
 
 
 #: Layout of :func:`kinematics` rows (every vehicle): world position, world velocity, R row-major, body rates.

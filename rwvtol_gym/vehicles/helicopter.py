@@ -114,8 +114,8 @@ from rwvtol_gym.integrators import (
     row_loop,
 )
 from rwvtol_gym.spatial import euler_zyx_to_rot
+from rwvtol_gym.vehicles._compiled import concatenate_blocks, project_rotation
 from rwvtol_gym.vehicles._compiled import kinematics as _kinematics
-from rwvtol_gym.vehicles._compiled import project_rotation
 
 STATE_SIZE = 18
 INPUT_SIZE = 4
@@ -418,10 +418,7 @@ def make_state(
     batch = np.broadcast_shapes(p.shape[:-1], vw.shape[:-1], R.shape[:-2], w.shape[:-1])
     R = np.broadcast_to(R, batch + (3, 3))
     vb = np.einsum("...ji,...j->...i", R, np.broadcast_to(vw, batch + (3,)))
-    return np.concatenate(
-        [np.broadcast_to(p, batch + (3,)), vb, R.reshape(batch + (9,)), np.broadcast_to(w, batch + (3,))],
-        axis=-1,
-    )
+    return concatenate_blocks([p, vb, R.reshape(batch + (9,)), w])
 
 
 def project(state: np.ndarray) -> np.ndarray:

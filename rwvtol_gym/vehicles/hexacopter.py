@@ -100,8 +100,8 @@ from rwvtol_gym.integrators import (
     row_loop,
 )
 from rwvtol_gym.spatial import rot_to_quat
+from rwvtol_gym.vehicles._compiled import concatenate_blocks, normalize_quaternion, quaternion_to_rotation
 from rwvtol_gym.vehicles._compiled import kinematics as _kinematics
-from rwvtol_gym.vehicles._compiled import normalize_quaternion, quaternion_to_rotation
 
 #: State size without motor lag; with lag it is 19 (see :func:`state_size`).
 STATE_SIZE = 13
@@ -329,6 +329,12 @@ def hover_rotor_speed(params: Params) -> np.ndarray:
     Raises:
         ValueError: If that solution needs a negative ``ω²`` or a speed above ``ω_max``.
     """
+    return _hover_rotor_speed(params).copy()
+
+
+@lru_cache(maxsize=64)
+def _hover_rotor_speed(params: Params) -> np.ndarray:
+    # Cached per (hashable, frozen) Params: every reset of an env with motor lag starts its rotors here.
     w2 = _allocation_pinv(params) @ np.array([params.mass * params.gravity, 0.0, 0.0, 0.0])
     if np.any(w2 < 0.0) or np.any(w2 > params.max_rotor_speed**2):
         raise ValueError(f"no hover trim within [0, max_rotor_speed={params.max_rotor_speed}] for {params}")
@@ -600,8 +606,7 @@ def make_state(
              rot_to_quat(np.asarray(rotation, float)), np.asarray(body_rates, float)]  # fmt: skip
     if params.has_motor_lag:
         parts.append(hover_rotor_speed(params) if rotor_speeds is None else np.asarray(rotor_speeds, float))
-    batch = np.broadcast_shapes(*(p.shape[:-1] for p in parts))
-    return np.concatenate([np.broadcast_to(p, batch + p.shape[-1:]) for p in parts], axis=-1)
+    return concatenate_blocks(parts)
 
 
 def position(state: np.ndarray) -> np.ndarray:

@@ -91,8 +91,8 @@ from rwvtol_gym.integrators import (
     row_loop,
 )
 from rwvtol_gym.spatial import rot_x, rot_z
+from rwvtol_gym.vehicles._compiled import concatenate_blocks, project_rotation
 from rwvtol_gym.vehicles._compiled import kinematics as _kinematics
-from rwvtol_gym.vehicles._compiled import project_rotation
 
 STATE_SIZE = 22
 INPUT_SIZE = 8
@@ -451,9 +451,7 @@ def make_state(
     R = np.asarray(rotation, dtype=float)
     w = np.asarray(body_rates, dtype=float)
     a = np.zeros(4) if tilt_angles is None else np.asarray(tilt_angles, dtype=float)
-    batch = np.broadcast_shapes(p.shape[:-1], v.shape[:-1], R.shape[:-2], w.shape[:-1], a.shape[:-1])
-    parts = [p, v, R.reshape(R.shape[:-2] + (9,)), w, a]
-    return np.concatenate([np.broadcast_to(x, batch + x.shape[-1:]) for x in parts], axis=-1)
+    return concatenate_blocks([p, v, R.reshape(R.shape[:-2] + (9,)), w, a])
 
 
 @row_kernel
