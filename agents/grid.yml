@@ -12,6 +12,8 @@ algorithms:
   td3: {algo: td3, hyperparams: hyperparams/td3.yml}
   # PPO on episodes with randomised physical parameters (the "mismatch" ranges; see its file)
   ppo-dr: {algo: ppo, hyperparams: hyperparams/ppo-dr.yml}
+  # TD3 on the same randomised episodes (see its file)
+  td3-dr: {algo: td3, hyperparams: hyperparams/td3-dr.yml}
 grid:
   # Every PPO recipe on five training seeds (the benchmark reports IQM and 95 % intervals over them)
   - algorithms: [ppo]
@@ -39,3 +41,7 @@ grid:
       - rwvtol/TiltQuad-Track-v0
       - rwvtol/Hexacopter-Hover-v1
       - rwvtol/Helicopter-Track-v0
+  # The off-policy recipe on randomised airframes, five training seeds on the two Hover envs it learns
+  - algorithms: [td3-dr]
+    seeds: [0, 1, 2, 3, 4]
+    envs: [rwvtol/Hexacopter-Hover-v1, rwvtol/Helicopter-Hover-v0]

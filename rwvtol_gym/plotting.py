@@ -17,12 +17,12 @@ POLICY_COLOURS = {
     "PPO-DR": "#ff7f0e",
     "SAC": "#2ca02c",
     "TD3": "#8c564b",
+    "TD3-DR": "#e377c2",
     "TQC": "#d62728",
     "CROSSQ": "#9467bd",
 }
 # Fallback hues for labels outside POLICY_COLOURS (tab20's, minus those already taken above).
 _SPARE_COLOURS = (
-    "#e377c2",
     "#bcbd22",
     "#17becf",
     "#aec7e8",

@@ -225,7 +225,8 @@ def table(
         "Policies: `baseline` = the report's controller; `rival` = the fair classical rival with integral action "
         f"({rivals}; `baselines/rivals/`); agents by recipe, each training seed scored on the same episodes, the "
         "cell showing the interquartile mean over seeds with its 95 % stratified-bootstrap interval (rliable) "
-        "and, for several seeds, the worst one (lowest success). `PPO-DR` was trained on the `mismatch` ranges. "
+        "and, for several seeds, the worst one (lowest success). Agents labelled `-DR` were trained on the "
+        "`mismatch` ranges. "
         "Conditions: " + "; ".join(f"`{c}`" for c in conditions) + " (`rwvtol_gym/disturbances.py`; `all` = every "
         "disturbance at once).",
         "",

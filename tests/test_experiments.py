@@ -284,7 +284,7 @@ def test_the_shipped_grid_and_the_documented_example_parse(tmp_path):
 
     shipped = load_grid(ROOT / "agents" / "grid.yml")
     assert shipped.out == (ROOT / "agents").resolve()
-    assert {spec.run_id.split("/")[0] for spec in shipped.runs} == {"ppo", "sac", "td3", "ppo-dr"}
+    assert {spec.run_id.split("/")[0] for spec in shipped.runs} == {"ppo", "sac", "td3", "ppo-dr", "td3-dr"}
     assert all(Path(spec.hyperparams_file).is_file() for spec in shipped.runs)
     doc = experiments.__doc__
     example = doc[doc.index("Grid file") :].split("::\n", 1)[1].split("\n\n", 1)[0]

@@ -1,0 +1,119 @@
+# Generated from ../td3-dr.yml by `python -m rwvtol_gym.zoo write-hyperparams`: edit that file, not this.
+# rl-baselines3-zoo format (its strings are evaluated by the zoo itself); eval/checkpoint frequencies are
+# the zoo's --eval-freq/--save-freq flags.
+# python -m rwvtol_gym.zoo train --algo td3 --env rwvtol/Hexacopter-Hover-v1 \
+#     --conf-file agents/hyperparams/zoo/td3-dr.yml
+rwvtol/Helicopter-Hover-v0:
+  n_envs: 16
+  n_timesteps: 600000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
+  learning_rate: 0.001
+  buffer_size: 300000
+  learning_starts: 5000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 8
+  n_steps: 3
+  noise_type: normal
+  noise_std: 0.1
+  policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
+rwvtol/Helicopter-Track-v0:
+  n_envs: 16
+  n_timesteps: 600000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
+  learning_rate: 0.001
+  buffer_size: 300000
+  learning_starts: 5000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 4
+  n_steps: 3
+  noise_type: normal
+  noise_std: 0.1
+  policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
+rwvtol/Hexacopter-Hover-v1:
+  n_envs: 16
+  n_timesteps: 600000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
+  learning_rate: 0.001
+  buffer_size: 300000
+  learning_starts: 5000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 4
+  n_steps: 3
+  noise_type: normal
+  noise_std: 0.1
+  policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
+rwvtol/Hexacopter-Track-v1:
+  n_envs: 16
+  n_timesteps: 600000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
+  learning_rate: 0.001
+  buffer_size: 300000
+  learning_starts: 5000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 4
+  n_steps: 3
+  noise_type: normal
+  noise_std: 0.1
+  policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
+rwvtol/TiltQuad-Hover-v0:
+  n_envs: 16
+  n_timesteps: 600000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
+  learning_rate: 0.001
+  buffer_size: 300000
+  learning_starts: 5000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 4
+  n_steps: 3
+  noise_type: normal
+  noise_std: 0.1
+  policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
+rwvtol/TiltQuad-Track-v0:
+  n_envs: 16
+  n_timesteps: 600000
+  policy: MlpPolicy
+  normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
+  learning_rate: 0.001
+  buffer_size: 300000
+  learning_starts: 5000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 4
+  n_steps: 3
+  noise_type: normal
+  noise_std: 0.1
+  policy_kwargs: dict(net_arch=[128, 128])
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  env_kwargs: {disturbances: {arm_length_range: 0.2, drag_coefficient_range: 0.2, inertia_range: 0.2, mass_range: 0.2, thrust_coefficient_range: 0.2}, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
