@@ -6,8 +6,9 @@ and check that the agent's deterministic return on fixed harness episodes, on th
 uniformly random actions on the same episodes. Measured (returns over the 8 episodes below; the TD3, SAC and
 PPO-DR times with three or four training runs sharing the machine): PPO after 100k steps -26.9 (random
 actions -40.3; 18 s of training), TD3 after 50k steps -26.8 (-40.3; 75 s), SAC after 50k steps -18.2 (-40.3;
-115 s), PPO-DR after 100k steps -27.6 (-40.6 on its randomised episodes; 17 s). An agent that learned nothing
-stays at or below the random level.
+115 s), PPO-DR after 100k steps -27.6 (-40.6 on its randomised episodes; 17 s), TD3-DR after 100k steps -0.2
+(-40.6; about 4 minutes beside two training runs; after 50k steps it was still at -38.5, so it runs twice
+TD3's budget). An agent that learned nothing stays at or below the random level.
 """
 
 from pathlib import Path
@@ -40,7 +41,13 @@ def mean_return(policy, env_kwargs) -> float:
 
 @pytest.mark.parametrize(
     ("recipe", "algo", "steps"),
-    [("ppo", "ppo", 100_000), ("td3", "td3", 50_000), ("sac", "sac", 50_000), ("ppo-dr", "ppo", 100_000)],
+    [
+        ("ppo", "ppo", 100_000),
+        ("td3", "td3", 50_000),
+        ("sac", "sac", 50_000),
+        ("ppo-dr", "ppo", 100_000),
+        ("td3-dr", "td3", 100_000),
+    ],
 )
 def test_a_short_run_of_the_shipped_recipe_beats_random_actions(tmp_path, recipe, algo, steps):
     hp = load_hyperparams(ROOT / "agents" / "hyperparams" / f"{recipe}.yml", ENV, algo)
