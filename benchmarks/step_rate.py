@@ -125,12 +125,13 @@ def vector_env_rate(env_id: str, num_envs: int, steps: int, repeats: int) -> tup
 def single_step_layers(env_id: str, steps: int, repeats: int) -> dict[str, float | None]:
     """CPU µs per single-env step, layer by layer from ``gym.make``'s wrappers down to the compiled step.
 
-    Each layer flies ``steps`` steps of a hover at the trim action from the nominal initial state (so that no
-    episode ends inside a timing), median of ``repeats`` interleaved runs: ``gym.make`` (the default wrappers),
-    ``env.step`` (the env alone: the action checks and the ``info`` dict), ``sim.advance`` (the Python around the
-    compiled call: the buffers and its 18 arguments), the compiled call through numba's dispatcher, and the same
-    call through its compiled entry point, which skips the dispatcher's typing of the arguments (``None`` where
-    numba does not expose it). The differences between layers are what each costs.
+    Each layer flies ``steps`` steps (at most an episode's 1,000) of a hover at the trim action from the nominal
+    initial state, so that no episode ends inside a timing; median of ``repeats`` interleaved runs: ``gym.make``
+    (the default wrappers), ``env.step`` (the env alone: the action checks and the ``info`` dict),
+    ``sim.advance`` (the Python around the compiled call: the buffers and its 18 arguments), the compiled call
+    through numba's dispatcher, and the same call through its compiled entry point, which skips the
+    dispatcher's typing of the arguments (``None`` where numba does not expose it). The differences between
+    layers are what each costs.
     """
     env = gym.make(env_id)
     core = env.unwrapped
@@ -707,7 +708,8 @@ def main() -> None:
             rates, reference = measure(env_id, sizes, args.quick, args.repeats), None
         print_rows(env_id, rates, reference)
         measured[env_id] = rates
-    print("\n" + layers_report(500 if args.quick else 2000, args.repeats), end="", flush=True)
+    # Within one episode (1,000 steps): the layers are timed on a hover that neither ends nor truncates.
+    print("\n" + layers_report(300 if args.quick else 900, args.repeats), end="", flush=True)
     print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
     if args.randomised:
         print("\n" + randomised_report(args.quick, args.repeats), end="", flush=True)

@@ -518,7 +518,7 @@ class RotorcraftSim:
         base = np.eye(3) if self.task.setpoint_rotation is None else self.task.setpoint_rotation
         # ``rng.uniform(low, high)`` is ``low + (high − low)·u`` of the next doubles u of ``rng.random``: one
         # draw of every double a row needs, then that arithmetic, gives the same numbers at a fraction of the
-        # cost of five calls (tests/test_envs_reset.py checks it against rng.uniform).
+        # cost of five calls (tests/test_envs.py rebuilds the draws with rng.uniform, bit for bit).
         scale = self._initial_state_scale
         low, high = -scale * widths, scale * widths
         draws = (3 if random_setpoint else 0) + (0 if pinned is not None else widths.size)
@@ -526,6 +526,7 @@ class RotorcraftSim:
             u = rng.random(draws) if draws else None
             # A fixed setpoint's R(0, 0, 0) is the same matrix every episode: computed once (self._level).
             if random_setpoint:
+                # uniform(-half, half): low = -half, high - low = half - (-half), in that order
                 euler_rotation = spatial.euler_zyx_to_rot(-half + (half - -half) * u[:3])
                 u = u[3:]
             else:
