@@ -1,0 +1,45 @@
+algo: td3
+env_id: rwvtol/Helicopter-Hover-v0
+env_kwargs:
+  reward_weights:
+    precision: 0.5
+    precision_scale: 10.0
+    attitude: 1.0
+  disturbances:
+    mass_range: 0.2
+    inertia_range: 0.2
+    thrust_coefficient_range: 0.2
+    drag_coefficient_range: 0.2
+    arm_length_range: 0.2
+seed: 4
+n_envs: 16
+timesteps: 600000
+normalize:
+  norm_obs: true
+  norm_reward: false
+  clip_obs: 10.0
+action_noise:
+  type: normal
+  sigma: 0.1
+policy: MlpPolicy
+frame_stack: 1
+hyperparams:
+  learning_rate: 0.001
+  buffer_size: 300000
+  learning_starts: 5000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 8
+  n_steps: 3
+  policy_kwargs:
+    net_arch:
+    - 128
+    - 128
+curriculum:
+  start: 0.1
+  until: 0.25
+select_best:
+  episodes: 16
+  eval_freq: 50000
