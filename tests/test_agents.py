@@ -3,12 +3,12 @@
 Each ``agents/<algo>/<env id>/seed-<k>/evaluation.json`` was written by ``train.py`` from the harness on seeds
 10000.. ; re-running those seeds must give the same outcome: the same success and failure flags (one borderline
 episode may flip) and a median final position error within 10 % (deterministic actions). On the machine that
-wrote a record the episodes repeat bit for bit; on another CPU torch's kernels round differently and a closed
-loop can amplify that: on this project's machines one randomised hexacopter agent moved 12 of its 20 final
-errors by more than 1 % (one by 62 %) and its median by 5 %, without a success flag changing. A wrong model,
-normalisation or env option changes far more. All recorded seeds run in one batch, as in the record: torch's
-batched matmul can round differently for another batch size, and a poor policy (the SAC agents flail)
-amplifies that into a different episode.
+wrote a record the episodes repeat bit for bit; on another machine floating-point rounding differs (the
+kernels of torch and BLAS are chosen per CPU) and a closed loop can amplify that: on this project's machines
+one randomised hexacopter agent moved 12 of its 20 final errors by more than 1 % (one by 62 %) and its median
+by 5 %, without a success flag changing. A wrong model, normalisation or env option changes far more. All
+recorded seeds run in one batch, as in the record: torch's batched matmul can round differently for another
+batch size, and a poor policy (the SAC agents flail) amplifies that into a different episode.
 """
 
 import json

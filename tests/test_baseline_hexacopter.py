@@ -87,7 +87,7 @@ def test_yaw_authority(name: str) -> None:
     w = bh.allocate_with_priority(p.mass * p.gravity, np.array([0.0, 0.0, expected]), p)
     np.testing.assert_allclose(hx.allocation_matrix(p) @ w**2, [p.mass * p.gravity, 0, 0, expected], atol=1e-9)
     # A triple at zero is ω² ≈ 0 up to the rounding of ω_h²-sized sums (1e-10 here): its square root is then
-    # ~1e-5 rad/s, and how far from 0 depends on the BLAS kernel of the CPU, so the check is on ω².
+    # ~1e-5 rad/s, and how far from 0 differs between machines, so the check is on ω².
     at_zero = np.min(w**2) == pytest.approx(0.0, abs=1e-9 * p.max_rotor_speed**2)
     assert at_zero or np.max(w) == pytest.approx(p.max_rotor_speed)
 

@@ -2,8 +2,8 @@
 # parameters are randomised (±20 % on mass, principal inertias, thrust and drag coefficients and arm length, the
 # "mismatch" condition of rwvtol_gym.disturbances); the best snapshot is chosen on held-out randomised episodes.
 # The policy is not told the parameters and keeps td3.yml's memoryless observation. Why: trained on the nominal
-# airframe only, the 600k-step TD3 agents already fly 95-97 % of `mismatch` episodes with the RMS error of the
-# rivals, the closest of any agent to the moonshot of the robustness benchmark.
+# airframe only, the 600k-step TD3 agents already fly 95-97 % of `mismatch` episodes within 5 % of the rivals'
+# RMS error, the closest of any agent to the moonshot of the robustness benchmark.
 # Run: python train.py --algo td3 --env rwvtol/Hexacopter-Hover-v1 --hyperparams agents/hyperparams/td3-dr.yml \
 #        --out agents/td3-dr/rwvtol/Hexacopter-Hover-v1/seed-0 --no-progress-bar
 default:
