@@ -4,6 +4,10 @@
 # The policy is not told the parameters and keeps td3.yml's memoryless observation. Why: trained on the nominal
 # airframe only, the 600k-step TD3 agents already fly 95-97 % of `mismatch` episodes within 5 % of the rivals'
 # RMS error, the closest of any agent to the moonshot of the robustness benchmark.
+# Tried on the Track envs and not kept (seed 0, these settings, 600k steps, 23 minutes each with two runs sharing the
+# machine; 20 randomised evaluation episodes after training): Hexacopter-Track 0 % success, RMS position error
+# 0.325 m, final 29 cm (the rival: 0.179 m under mismatch); TiltQuad-Track 0 %, RMS 0.48 m, final attitude error
+# 0.35 rad, 10 % of episodes ended early. The Track envs keep PPO-DR.
 # Run: python train.py --algo td3 --env rwvtol/Hexacopter-Hover-v1 --hyperparams agents/hyperparams/td3-dr.yml \
 #        --out agents/td3-dr/rwvtol/Hexacopter-Hover-v1/seed-0 --no-progress-bar
 default:
