@@ -32,6 +32,10 @@ rwvtol/Hexacopter-Hover-v1: &precise_hover
   # 2.0-4.2 cm; see the README's benchmark). Tried and not kept: linear LR decay helps seeds 0 and 2 (85 % ->
   # 100 %, 5.6 -> 2.0 cm) and hurts seed 1 (0.74 -> 3.5 cm), kept for the fewer crashes; precision 0.75 / scale 20
   # (seed 1: 60 % success); integral_observation (seeds 0 / 3: 4.6 / 3.3 cm, no better).
+  # Half the budget (1.5M steps, the same schedule scaled; five seeds, 20 evaluation episodes each) to shorten the
+  # time to hover: 100 % success on every seed, but median final errors 1.6 / 4.4 / 1.6 / 5.1 / 4.1 cm against
+  # 1.2 / 2.1 / 2.0 / 0.8 / 2.0 cm at 3M, and only seed 0 met 2 cm / 0.02 rad in its held-out evaluations (after
+  # 144 s): the 3M budget is what buys the precision.
   n_timesteps: 3000000
   learning_rate: linear_0.0003
   use_sde: true
