@@ -59,11 +59,18 @@ rwvtol/Helicopter-Hover-v0:
 rwvtol/TiltQuad-Hover-v0:
   # Holding a random tilted pose. Before the precise recipe (defaults, 3M steps) the agent froze its tilts
   # 0.13 rad off the setpoint (25 % success); a wider net, smaller initial noise and attitude weight 1.0
-  # reached 35 % at 4M steps and plateaued there (attitude 3.0 / position 2.0: 5 %).
+  # reached 35 % at 4M steps and plateaued there (attitude 3.0 / position 2.0: 5 %). The precise recipe took five
+  # seeds to 30 / 85 / 85 / 60 / 95 % success (20 evaluation episodes each, seeds 10000..), every one ending with
+  # its tilts frozen 3-13 cm from the pose: a steady offset. With the integral of the position error in the
+  # observation (integral_observation, the information an integrator gives the rivals) the same seeds reached
+  # 100 / 95 / 95 / 85 / 85 % (median final error 3.3-6.3 cm, 0.023-0.037 rad), 8-11 minutes a run here.
   <<: *precise_hover
   n_timesteps: 4000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh}
   checkpoint_freq: 500000
+  env_kwargs:
+    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
+    integral_observation: true
 rwvtol/Hexacopter-Track-v1: &track
   n_timesteps: 5000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -1.5, activation_fn: tanh}

@@ -80,7 +80,7 @@ rwvtol/TiltQuad-Hover-v0:
   use_sde: true
   sde_sample_freq: 8
   callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
-  env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
+  env_kwargs: {integral_observation: true, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/TiltQuad-Track-v0:
   n_envs: 32
   n_timesteps: 5000000
