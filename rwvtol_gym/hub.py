@@ -318,9 +318,15 @@ def _training_section(run: Run) -> list[str]:
             f"| shipped snapshot (`select_best`) | step {record['selected_timesteps']:,} of "
             f"{record['trained_timesteps']:,}, the best on held-out episodes (seeds {first}..{last}) |"
         )
+    if run.relpath is not None:
+        # every shipped run is in agents/grid.yml, which retrains it from the committed recipe files (a recorded
+        # command line may name a copy of them)
+        retrain = f"python -m rwvtol_gym.experiments agents/grid.yml --only '{run.relpath}' --overwrite"
+        lines += ["", "A shipped agent is retrained (its directory replaced) from a clone of the repository by:", "",
+                  "```bash", retrain, "```"]  # fmt: skip
     if run.command:
         command = run.command if run.command.startswith("python") else f"python {run.command}"
-        lines += ["", "Command line:", "", "```bash", command, "```"]
+        lines += ["", "Command line as recorded (`command.txt`):", "", "```bash", command, "```"]
     return lines
 
 

@@ -68,6 +68,21 @@ def test_committed_cards_are_current():
     assert not stale, f"run `make cards`: {[str(p) for p in stale]}"
 
 
+def test_card_gives_the_grid_command_that_retrains_the_shipped_run():
+    # The recorded command line may name a copy of the recipe (a run trained outside the grid, then shipped), so
+    # the card also gives the command that retrains the run from the committed files; it must select this run.
+    import fnmatch
+
+    from rwvtol_gym.experiments import load_grid
+
+    run_ids = {spec.run_id for spec in load_grid(AGENTS_DIR / "grid.yml").runs}
+    for run_dir in RUNS:
+        run = hub.read_run(run_dir)
+        line = f"python -m rwvtol_gym.experiments agents/grid.yml --only '{run.relpath}' --overwrite"
+        assert line in (run_dir / "README.md").read_text()
+        assert [r for r in run_ids if fnmatch.fnmatch(r, run.relpath)] == [run.relpath]
+
+
 def test_cards_check_cli_flags_a_stale_card(tmp_path, capsys):
     import shutil
 
