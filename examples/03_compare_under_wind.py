@@ -30,14 +30,17 @@ def main(argv: list[str] | None = None) -> None:
 
     agent = load_agent(args.agent)
     env_id = agent.env_id
-    # The agent's training kwargs (here reward weights) keep its env as it was trained; the baseline ignores them.
+    # The agent flies its env as it was trained (here reward weights and the position-error integral in its
+    # observation); the controller flies the registered env. Neither option changes the dynamics or the reset
+    # draws, so both fly the same episodes.
     policies = {"baseline": make_baseline(gym.make(env_id)), "PPO": agent}
+    options = {"baseline": {}, "PPO": dict(agent.env_kwargs)}
     seeds = range(10_000, 10_000 + args.episodes)
     print(f"{env_id}, {args.episodes} episodes each (seeds {seeds.start}..)")
     print(f"{'policy':<10}{'condition':<11}{'success':>8}{'failure':>9}{'final pos. err [m]':>20}")
     for condition in ("nominal", "wind"):
         for name, policy in policies.items():
-            env_kwargs = dict(agent.env_kwargs)
+            env_kwargs = dict(options[name])
             if condition == "wind":
                 env_kwargs["disturbances"] = "wind"
             summary = aggregate(evaluate(policy, env_id, seeds=seeds, env_kwargs=env_kwargs))
