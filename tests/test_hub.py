@@ -5,6 +5,7 @@ printed), every finished run must carry its current card (``make cards``), and a
 the plain SB3 way (the huggingface_sb3 file names, ``VecNormalize.load`` frozen) and act as ``load_agent`` does.
 """
 
+import fnmatch
 import json
 
 import numpy as np
@@ -12,6 +13,7 @@ import pytest
 import yaml
 
 from rwvtol_gym import hub
+from rwvtol_gym.experiments import load_grid
 from rwvtol_gym.policies import AGENTS_DIR
 
 RUNS = hub.finished_runs(AGENTS_DIR)
@@ -71,10 +73,6 @@ def test_committed_cards_are_current():
 def test_card_gives_the_grid_command_that_retrains_the_shipped_run():
     # The recorded command line may name a copy of the recipe (a run trained outside the grid, then shipped), so
     # the card also gives the command that retrains the run from the committed files; it must select this run.
-    import fnmatch
-
-    from rwvtol_gym.experiments import load_grid
-
     run_ids = {spec.run_id for spec in load_grid(AGENTS_DIR / "grid.yml").runs}
     for run_dir in RUNS:
         run = hub.read_run(run_dir)

@@ -63,7 +63,7 @@ rwvtol/TiltQuad-Hover-v0:
   # seeds to 30 / 85 / 85 / 60 / 95 % success (20 evaluation episodes each, seeds 10000..), every one ending with
   # its tilts frozen 3-13 cm from the pose: a steady offset. With the integral of the position error in the
   # observation (integral_observation, the information an integrator gives the rivals) the same seeds reached
-  # 100 / 95 / 95 / 85 / 85 % (median final error 3.3-6.3 cm, 0.023-0.037 rad), 8-11 minutes a run here.
+  # 100 / 95 / 95 / 85 / 85 % (median final error 3.3-6.3 cm, 0.023-0.037 rad), 11-12 minutes a run with two sharing the machine.
   <<: *precise_hover
   n_timesteps: 4000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh}

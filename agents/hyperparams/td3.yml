@@ -56,7 +56,8 @@ rwvtol/Helicopter-Hover-v0:
   # 10000..): 100 / 100 / 100 / 70 / 100 % success, strict 0 / 100 / 0 / 45 / 0 %, final error 4.4 / 1.4 / 4.2 /
   # 2.2 / 5.6 cm; about 2,000 s a run with two runs sharing the machine.
   # Tried at 300k steps on seed 3 (0 % success at 300k with these settings), not kept: 16 gradient steps per
-  # batched step (UTD 1): 0 % success, 17.9 cm, 5 % crashes, 43 minutes; 5-step returns: 0 %, 17 cm, 15 % crashes.
+  # batched step (UTD 1): 0 % success, 17.9 cm, 5 % crashes, about 39 minutes
+  # (42 on its clock, which includes a 3.5-minute pause); 5-step returns: 0 %, 17 cm, 15 % crashes.
   n_timesteps: 600000
   curriculum: {start: 0.1, until: 0.25}
   gradient_steps: 8
