@@ -488,6 +488,16 @@ def test_reset_draws_the_documented_uniform_offsets_bit_for_bit(env_id, scale):
         np.testing.assert_array_equal(core.sim.setpoint_rotation[0], base @ setpoint)
 
 
+def test_reset_rows_needs_one_generator_per_row():
+    # The rows are built in one batch from the generators' draws: a missing generator must not leave a row unset.
+    envs = gym.make_vec("rwvtol/Hexacopter-Hover-v1", num_envs=3, vectorization_mode="vector_entry_point")
+    envs.reset(seed=0)
+    before = envs.unwrapped.sim.state.copy()
+    with pytest.raises(ValueError, match="one generator per row: 2 rows, 1 generators"):
+        envs.unwrapped.sim.reset_rows(np.array([0, 2]), [np.random.default_rng(0)], None)
+    np.testing.assert_array_equal(envs.unwrapped.sim.state, before)
+
+
 @pytest.mark.parametrize("value", [-0.1, 1.5, "0.5", True, np.nan])
 def test_initial_state_scale_outside_the_unit_interval_raises(value):
     envs = gym.make_vec("rwvtol/TiltQuad-Hover-v0", num_envs=2, vectorization_mode="vector_entry_point")

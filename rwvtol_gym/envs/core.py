@@ -522,30 +522,36 @@ class RotorcraftSim:
         scale = self._initial_state_scale
         low, high = -scale * widths, scale * widths
         draws = (3 if random_setpoint else 0) + (0 if pinned is not None else widths.size)
-        for row, rng in zip(rows, rngs, strict=True):
-            u = rng.random(draws) if draws else None
+        # Every row's doubles from its own generator, then the states of all the rows in batch-first calls:
+        # row by row, building the rotations and the state cost ~100 µs a row, a fifth of the time of a
+        # random-action VectorEnv at N = 4096 (its episodes end after ~130 steps). The arithmetic is elementwise,
+        # so each row gets the numbers of a one-row reset, bit for bit (tests/test_envs.py).
+        if len(rngs) != len(rows):
+            raise ValueError(f"reset_rows needs one generator per row: {len(rows)} rows, {len(rngs)} generators")
+        u = np.empty((len(rows), draws))
+        if draws:
+            for k, rng in enumerate(rngs):
+                u[k] = rng.random(draws)
+        if random_setpoint:
+            # uniform(-half, half): low = -half, high - low = half - (-half), in that order
+            euler_rotation = spatial.euler_zyx_to_rot(-half + (half - -half) * u[:, :3])
+            u = u[:, 3:]
+        else:
             # A fixed setpoint's R(0, 0, 0) is the same matrix every episode: computed once (self._level).
-            if random_setpoint:
-                # uniform(-half, half): low = -half, high - low = half - (-half), in that order
-                euler_rotation = spatial.euler_zyx_to_rot(-half + (half - -half) * u[:3])
-                u = u[3:]
-            else:
-                euler_rotation = self._level
-            self.setpoint_rotation[row] = base @ euler_rotation
-            if isinstance(pinned, str):
-                offsets = np.zeros_like(widths)
-            elif pinned is not None:
-                self.state[row] = pinned
-                continue
-            else:
-                offsets = low + (high - low) * u.reshape(widths.shape)
-            p = np.asarray(nom.position) + offsets[0]
+            euler_rotation = self._level
+        self.setpoint_rotation[rows] = base @ euler_rotation
+        if pinned is not None and not isinstance(pinned, str):
+            self.state[rows] = pinned
+        else:
+            shape = (-1, *widths.shape)
+            offsets = low + (high - low) * u.reshape(shape) if pinned is None else np.zeros(widths.shape)  # "nominal"
+            p = np.asarray(nom.position) + offsets[..., 0, :]
             if self._setpoint_position is not None:
                 p = p + self._setpoint_position
-            vel = np.asarray(nom.velocity) + offsets[1]
-            R = spatial.euler_zyx_to_rot(np.asarray(nom.euler) + offsets[2])
-            w = np.asarray(nom.body_rates) + offsets[3]
-            self.state[row] = v.make_state(p, vel, R, w, self.params)
+            vel = np.asarray(nom.velocity) + offsets[..., 1, :]
+            R = spatial.euler_zyx_to_rot(np.asarray(nom.euler) + offsets[..., 2, :])
+            w = np.asarray(nom.body_rates) + offsets[..., 3, :]
+            self.state[rows] = v.make_state(p, vel, R, w, self.params)
         self.steps[rows] = 0
         self.prev_action[rows] = self.trim_action
         self.position_error_integral[rows] = 0.0
