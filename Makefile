@@ -26,8 +26,10 @@ demo: venv
 	$(BIN)/python -m rwvtol_gym.robustness --out $(OUT) --episodes 10 --seeds-per-agent 1 \
 		--condition nominal --condition mismatch
 
+# Across the machine's cores (pytest-xdist), one test file per worker at a time: a file's tests share its
+# fixtures and the Ray tests their cluster.
 test: venv
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadfile
 
 # After training: the model card README.md of every finished run under agents/, from its files.
 cards: venv
