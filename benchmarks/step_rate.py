@@ -13,8 +13,8 @@ is the median of ``--repeats`` runs, printed with its target (issue 11: a single
 wall s, the VectorEnv at 20,000 from N = 1024), and again per CPU second (``time.process_time``: the code's own
 cost, which other processes on a shared machine inflate far less than the wall time) with the CPU time per
 derivative evaluation (4 per RK4 step, everything in the step included, resets too). ``--threads-from N``
-runs the batches of at least N rows across numba's threads (``rwvtol_gym.integrators.PARALLEL_MIN_ROWS``;
-serial by default; the CPU time then counts every thread).
+sets the batch size from which the RK4 runs across numba's threads (``rwvtol_gym.integrators.PARALLEL_MIN_ROWS``;
+default 1024 with two or more threads; ``never``: serial; the CPU time then counts every thread).
 
 ``--reference DIR`` measures another version of the package in the same run and prints the ratio of each
 figure to it: ``DIR`` holds a ``rwvtol_gym/`` source tree, e.g. the last commit's from
@@ -630,7 +630,7 @@ def measure_in_subprocess(tree: str, env_id: str, args: argparse.Namespace, size
            "--sizes", *map(str, sizes)] + (["--quick"] if args.quick else [])  # fmt: skip
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([tree, os.environ.get("PYTHONPATH", "")]))
     if args.threads_from is not None:
-        env["RWVTOL_PARALLEL_MIN_ROWS"] = str(args.threads_from)
+        env["RWVTOL_PARALLEL_MIN_ROWS"] = args.threads_from
     out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True, cwd=tempfile.gettempdir())
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -657,7 +657,11 @@ def main() -> None:
     p.add_argument("--quick", action="store_true", help="fewer steps and N up to 1024 (a smoke run)")
     p.add_argument("--repeats", type=int, default=3, help="runs per figure (median reported)")
     p.add_argument("--sizes", type=int, nargs="+", help="VectorEnv sizes (default 1 64 1024 4096; quick: to 1024)")
-    p.add_argument("--threads-from", type=int, help="run the batches of at least this many rows on threads")
+    p.add_argument(
+        "--threads-from",
+        metavar="N|never",
+        help="run the batches of at least N rows across numba's threads, or never (default: the package's, 1024)",
+    )
     p.add_argument("--reference", metavar="DIR", help="a rwvtol_gym source tree to measure alongside, for ratios")
     p.add_argument("--compile-time", action="store_true", help="time the first step with an empty numba cache")
     p.add_argument("--profile", action="store_true", help="print a cProfile of the single env's step")
@@ -680,7 +684,12 @@ def main() -> None:
     import torch
 
     if args.threads_from is not None:
-        integrators.PARALLEL_MIN_ROWS = args.threads_from
+        try:
+            integrators.PARALLEL_MIN_ROWS = integrators.parallel_min_rows(
+                args.threads_from, numba.config.NUMBA_NUM_THREADS
+            )
+        except ValueError as err:
+            p.error(f"--threads-from: {err}")
     if args.update_readme and args.profile:
         p.error("--update-readme writes tables: run --profile without it")
     tee = None

@@ -15,6 +15,7 @@ import os
 from collections.abc import Callable
 from typing import Any
 
+import numba
 import numpy as np
 from numba import njit
 
@@ -127,13 +128,49 @@ row_loop = njit(cache=True, error_model="numpy", _nrt=True)
 #: Scratch rows per vehicle row of :func:`rk4_row`: k1..k4 and the stage state.
 RK4_WORK_ROWS = 5
 
-#: Smallest batch that :func:`integrate_compiled` runs across numba's threads (``prange``); ``None`` (the
-#: default): never. Threads pay only on idle cores: on 2 cores busy with other work (PPO trainings), a parallel
-#: region waited ~8 ms for its descheduled second thread, and N = 4096 ran at 0.6–0.7× the serial rate; on an
-#: idle machine the rows split evenly across the cores. Set it here, or with the environment variable
-#: ``RWVTOL_PARALLEL_MIN_ROWS`` (read at import), e.g. to 1024 on a workstation with free cores.
-PARALLEL_MIN_ROWS: int | None = (
-    int(os.environ["RWVTOL_PARALLEL_MIN_ROWS"]) if os.environ.get("RWVTOL_PARALLEL_MIN_ROWS") else None
+#: Default of :data:`PARALLEL_MIN_ROWS` where numba has two or more threads. Measured on this project's 2-core
+#: machine with nothing else running (``benchmarks/step_rate.py --quick --sizes 1024 4096``, with and without
+#: ``--threads-from 1024``, 2026-12-20): two threads ran N = 1024 at 1.61x / 1.56x / 1.32x the serial rate
+#: (helicopter / hexacopter / TiltQuad) and N = 4096 at 1.53x / 1.20x / 0.97x. Beside other work on every core
+#: (two PPO trainings) a parallel region waited ~8 ms for its descheduled second thread and N = 4096 ran at
+#: 0.6-0.7x: set ``RWVTOL_PARALLEL_MIN_ROWS=never`` there. The project's trainings (8-32 envs) stay serial either way.
+DEFAULT_PARALLEL_MIN_ROWS = 1024
+
+
+def parallel_min_rows(setting: str | None, threads: int) -> int | None:
+    """The batch size from which the compiled RK4 runs across threads, from ``RWVTOL_PARALLEL_MIN_ROWS``.
+
+    Args:
+        setting: The variable's value: a row count ≥ 1, ``never`` (or ``none``, ``0``) for serial always, or
+            ``None`` / empty for the default.
+        threads: numba's thread count (``numba.config.NUMBA_NUM_THREADS``).
+
+    Returns:
+        The smallest threaded batch, or ``None`` for never; the default is :data:`DEFAULT_PARALLEL_MIN_ROWS`
+        with two or more threads, never with one.
+
+    Raises:
+        ValueError: For any other value, naming the variable.
+    """
+    if setting is None or not setting.strip():
+        return DEFAULT_PARALLEL_MIN_ROWS if threads > 1 else None
+    if setting.strip().lower() in ("never", "none", "0"):
+        return None
+    try:
+        rows = int(setting)
+    except ValueError:
+        rows = -1
+    if rows < 1:
+        raise ValueError(f"RWVTOL_PARALLEL_MIN_ROWS must be a row count >= 1 or 'never', got {setting!r}")
+    return rows
+
+
+#: Smallest batch that :func:`integrate_compiled` and the envs' fused step run across numba's threads
+#: (``prange``); ``None``: never. From the environment variable ``RWVTOL_PARALLEL_MIN_ROWS`` (read at import;
+#: see :func:`parallel_min_rows`), else :data:`DEFAULT_PARALLEL_MIN_ROWS`. Rows equal the serial ones bit for
+#: bit either way: each thread runs the same row kernel on its rows.
+PARALLEL_MIN_ROWS: int | None = parallel_min_rows(
+    os.environ.get("RWVTOL_PARALLEL_MIN_ROWS"), numba.config.NUMBA_NUM_THREADS
 )
 
 

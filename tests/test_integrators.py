@@ -47,3 +47,18 @@ def test_bad_arguments_raise(kwargs, name):
     args = {"dt": 1e-3, "n_steps": 1, "method": "rk4"} | kwargs
     with pytest.raises(ValueError, match=name):
         integrate(oscillator, np.zeros(2), np.zeros(1), 2.0, **args)
+
+
+def test_threaded_batches_from_1024_rows_by_default_and_the_variable_overrides():
+    from rwvtol_gym.integrators import DEFAULT_PARALLEL_MIN_ROWS, parallel_min_rows
+
+    assert DEFAULT_PARALLEL_MIN_ROWS == 1024
+    assert parallel_min_rows(None, threads=2) == 1024
+    assert parallel_min_rows("", threads=8) == 1024
+    assert parallel_min_rows(None, threads=1) is None  # one thread: nothing to split across
+    assert parallel_min_rows("4096", threads=2) == 4096
+    for never in ("never", "None", " 0 "):
+        assert parallel_min_rows(never, threads=2) is None
+    for bad in ("-3", "many", "1.5"):
+        with pytest.raises(ValueError, match="RWVTOL_PARALLEL_MIN_ROWS"):
+            parallel_min_rows(bad, threads=2)
