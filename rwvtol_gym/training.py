@@ -233,8 +233,8 @@ class Selection:
     A PPO hover policy's steady offset wanders from update to update: on the five Hexacopter-Hover-v1 seeds the
     median final position error of the 8 progress episodes moved between 0.7 and 11 cm across the evaluations of
     one run, and the last evaluation was the best in none of the five. Every ``eval_freq`` steps the policy flies
-    ``episodes`` episodes (reset seeds :data:`SELECTION_SEED` ..); the best by (strict success rate, success
-    rate, −median final position error, −median final attitude error) is kept in ``selection/steps_<N>/`` and
+    ``episodes`` episodes (reset seeds :data:`SELECTION_SEED` ..); the best by :meth:`score` is kept in
+    ``selection/steps_<N>/`` and
     becomes the run's ``model.zip`` at the end, with ``selection.json`` saying which step it is and how long the
     run trained. The choice never sees the seeds of ``evaluation.json`` or of the benchmark. YAML:
     ``select_best: {episodes: 16}`` (or ``true`` for the default).
@@ -275,10 +275,17 @@ class Selection:
 
     @staticmethod
     def score(record: dict[str, Any]) -> tuple[float, float, float, float]:
-        """The ordering key of a snapshot's record (greater is better)."""
+        """The ordering key of a snapshot's record (greater is better).
+
+        First the mean grade of an episode, 2 for a strict success, 1 for a loose one only, 0 for a failure (the
+        sum of the two rates); then the strict rate, −median final position error and −median final attitude
+        error. With strict success alone first (until 2026-12-20) TD3 Helicopter-Hover seed 3 shipped its
+        350k-step snapshot (held-out success 62.5 %, strict 31 %) over the later ones with 100 % (strict 0 %):
+        a few strict episodes outranked six failures in 16.
+        """
         return (
+            record["strict_success"] + record["success"],
             record["strict_success"],
-            record["success"],
             -record["final_position_error"],
             -record["final_attitude_error"],
         )

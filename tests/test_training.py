@@ -240,6 +240,23 @@ def test_the_last_evaluation_is_a_progress_row_with_its_time(tmp_path, algo):
     assert all(float(row["time/time_elapsed"]) >= 0.0 for row in evaluations)
 
 
+def test_select_best_ranks_failures_before_precision():
+    from rwvtol_gym.training import Selection
+
+    def record(success, strict, position=0.01, attitude=0.005):
+        return {"success": success, "strict_success": strict, "final_position_error": position,
+                "final_attitude_error": attitude}  # fmt: skip
+
+    # a few more strict episodes do not outweigh many more failures ...
+    assert Selection.score(record(1.0, 0.5)) > Selection.score(record(0.7, 0.6))
+    # ... and precision outweighs one failure
+    assert Selection.score(record(15 / 16, 14 / 16)) > Selection.score(record(1.0, 0.0))
+    # equal grades: the strict rate, then the final errors
+    assert Selection.score(record(0.75, 0.75)) > Selection.score(record(1.0, 0.5))
+    assert Selection.score(record(1.0, 1.0, 0.004)) > Selection.score(record(1.0, 1.0, 0.006))
+    assert Selection.score(record(1.0, 1.0, 0.004, 0.001)) > Selection.score(record(1.0, 1.0, 0.004, 0.002))
+
+
 def test_select_best_entry_is_checked():
     from rwvtol_gym.training import Selection
 
