@@ -71,8 +71,28 @@ rwvtol/TiltQuad-Hover-v0:
   env_kwargs:
     reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
     integral_observation: true
-rwvtol/Hexacopter-Track-v1: &track
+rwvtol/Hexacopter-Track-v1: &precise_track
+  # The precise hover recipe on the tracking tasks, with the position-error integral in the observation and a
+  # 128-128 net over 5M steps. The plain recipe (the helicopter's, below) left one to three of five seeds per
+  # env holding a position or attitude offset (Hexacopter-Track strict success 0 %, 4.6 cm; TiltQuad-Track
+  # 67 % success, some seeds ignoring the attitude reference). With this one every seed of both envs succeeds
+  # in all 20 evaluation episodes (seeds 10000..): Hexacopter-Track strict 85-100 %, final 0.9-1.4 cm, RMS
+  # 0.060-0.095 m; TiltQuad-Track strict 100 %, final 0.4-0.7 cm, RMS 0.030-0.037 m; held-out success reached
+  # 100 % from ~1.5M steps and select_best shipped snapshots from 2.25M-4.5M. About 15 minutes a run at
+  # ~5,600 env-steps/s with two runs sharing the 2 cores (25-31 minutes beside a test run or two more trainings).
+  <<: *precise_hover
+  n_timesteps: 5000000
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh}
+  checkpoint_freq: 500000
+  eval_freq: 250000
+  env_kwargs:
+    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
+    integral_observation: true
+rwvtol/TiltQuad-Track-v0: *precise_track
+rwvtol/Helicopter-Track-v0:
+  # The plain recipe. The precise one above was tried on seeds 2 and 3 (both 0 % with this one), stopped for
+  # time at 3M of its 5M steps, so not concluded: held-out success (16 episodes, every 250k steps) at most
+  # 62.5 % on seed 2 and 100 % on seed 3 at 2.0-2.5M (final 4.6-7.6 cm, strict 0 %), then 0-25 % at 2.75-3M,
+  # as the helicopter hover degraded with the curriculum (above).
   n_timesteps: 5000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -1.5, activation_fn: tanh}
-rwvtol/TiltQuad-Track-v0: *track
-rwvtol/Helicopter-Track-v0: *track

@@ -57,12 +57,16 @@ rwvtol/Hexacopter-Track-v1:
   n_steps: 128
   batch_size: 1024
   n_epochs: 10
-  learning_rate: 0.0003
+  learning_rate: lin_0.0003
   gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-1.5, activation_fn=nn.Tanh)
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-3.0, activation_fn=nn.Tanh)
+  use_sde: true
+  sde_sample_freq: 8
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  env_kwargs: {integral_observation: true, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/TiltQuad-Hover-v0:
   n_envs: 32
   n_timesteps: 4000000
@@ -89,9 +93,13 @@ rwvtol/TiltQuad-Track-v0:
   n_steps: 128
   batch_size: 1024
   n_epochs: 10
-  learning_rate: 0.0003
+  learning_rate: lin_0.0003
   gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-1.5, activation_fn=nn.Tanh)
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-3.0, activation_fn=nn.Tanh)
+  use_sde: true
+  sde_sample_freq: 8
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  env_kwargs: {integral_observation: true, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}

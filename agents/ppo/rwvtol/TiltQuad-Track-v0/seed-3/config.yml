@@ -1,6 +1,11 @@
 algo: ppo
 env_id: rwvtol/TiltQuad-Track-v0
-env_kwargs: {}
+env_kwargs:
+  reward_weights:
+    precision: 0.5
+    precision_scale: 10.0
+    attitude: 1.0
+  integral_observation: true
 seed: 3
 n_envs: 32
 timesteps: 5000000
@@ -10,11 +15,12 @@ normalize:
   clip_obs: 10.0
 action_noise: null
 policy: MlpPolicy
+frame_stack: 1
 hyperparams:
   n_steps: 128
   batch_size: 1024
   n_epochs: 10
-  learning_rate: 0.0003
+  learning_rate: linear_0.0003
   gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2
@@ -23,6 +29,13 @@ hyperparams:
     net_arch:
     - 128
     - 128
-    log_std_init: -1.5
+    log_std_init: -3.0
     activation_fn: tanh
-curriculum: null
+  use_sde: true
+  sde_sample_freq: 8
+curriculum:
+  start: 0.1
+  until: 0.25
+select_best:
+  episodes: 16
+  eval_freq: 250000
