@@ -90,9 +90,10 @@ rwvtol/Hexacopter-Track-v1: &precise_track
     integral_observation: true
 rwvtol/TiltQuad-Track-v0: *precise_track
 rwvtol/Helicopter-Track-v0:
-  # The plain recipe. The precise one above was tried on seeds 2 and 3 (both 0 % with this one), stopped for
-  # time at 3M of its 5M steps, so not concluded: held-out success (16 episodes, every 250k steps) at most
-  # 62.5 % on seed 2 and 100 % on seed 3 at 2.0-2.5M (final 4.6-7.6 cm, strict 0 %), then 0-25 % at 2.75-3M,
-  # as the helicopter hover degraded with the curriculum (above).
+  # The plain recipe. The precise one above was tried on seeds 2 and 3 (both 0 % with this one): held-out
+  # success (16 episodes, every 250k steps) peaked at 62.5 % (seed 2) and 100 % (seed 3, 4.6 cm, strict 0 %)
+  # at 2.25-2.5M, then fell to 0 % from 3.25M on, both seeds holding a 25 cm offset at 5M, as the helicopter
+  # hover degraded with the curriculum (above). The selected snapshots flew the 20 evaluation episodes at 45 %
+  # and 100 % success, 11 and 4.6 cm, RMS 0.141 and 0.159 m (this recipe's seeds: 0.08-0.106 m): not kept.
   n_timesteps: 5000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -1.5, activation_fn: tanh}
