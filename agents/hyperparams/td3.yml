@@ -15,7 +15,7 @@
 # tilts; a prototype that made the tilt actions angle commands through a servo (tilt rate (α_cmd − α)/0.05 s,
 # clipped) did not help: 0 % success, 1.1 m / 0.27 rad after 300k steps (not kept). Nor did the position-error
 # integral in the observation (integral_observation, which took PPO there from 30-95 % to 85-100 % per seed):
-# seeds 0 and 1, 300k steps, 0 % success, 2.4 / 2.7 m and 1.6 / 1.3 rad (20 evaluation episodes each), worse than
+# seeds 0 and 1, 300k steps, 0 % success, 2.7 / 2.4 m and 1.3 / 1.6 rad (20 evaluation episodes each), worse than
 # without it; about 9 minutes a run with two sharing the machine (not kept).
 # On Hexacopter-Hover the recipe runs 600k steps (below): the same settings to 600k steps (curriculum until 0.25)
 # took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to 100 % strict, 1.2 and
