@@ -234,10 +234,9 @@ class Selection:
     median final position error of the 8 progress episodes moved between 0.7 and 11 cm across the evaluations of
     one run, and the last evaluation was the best in none of the five. Every ``eval_freq`` steps the policy flies
     ``episodes`` episodes (reset seeds :data:`SELECTION_SEED` ..); the best by :meth:`score` is kept in
-    ``selection/steps_<N>/`` and
-    becomes the run's ``model.zip`` at the end, with ``selection.json`` saying which step it is and how long the
-    run trained. The choice never sees the seeds of ``evaluation.json`` or of the benchmark. YAML:
-    ``select_best: {episodes: 16}`` (or ``true`` for the default).
+    ``selection/steps_<N>/`` and becomes the run's ``model.zip`` at the end, with ``selection.json`` saying which
+    step it is and how long the run trained. The choice never sees the seeds of ``evaluation.json`` or of the
+    benchmark. YAML: ``select_best: {episodes: 16}`` (or ``true`` for the default).
 
     Attributes:
         episodes: Held-out episodes per evaluation (≥ 1).
