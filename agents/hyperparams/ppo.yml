@@ -51,7 +51,11 @@ rwvtol/Helicopter-Hover-v0:
   # The defaults, 3M steps, and the best snapshot on held-out episodes. The hexacopter's precise recipe (gSDE,
   # log_std -3, curriculum, precision kernel, attitude 1.0) was tried on seeds 0-2: seed 0 2.1 cm (50 % strict),
   # but seeds 1 and 2 degraded once the curriculum reached the full initial states (seed 2: 14 cm at 0.6M steps,
-  # 80-90 cm from 1.5M on), so their best snapshots were early and imprecise (5.7 and 10.6 cm).
+  # 80-90 cm from 1.5M on), so their best snapshots were early and imprecise (5.7 and 10.6 cm). The
+  # position-error integral in the observation (integral_observation, which fixed Helicopter-Track's offsets) was
+  # tried on seeds 0-3 (20 evaluation episodes each, seeds 10000..; about 10 minutes a run with four sharing):
+  # strict success 60 / 0 / 0 / 15 % and median final error 1.8 / 5.4 / 3.5 / 3.7 cm against this recipe's
+  # 10 / 70 / 100 / 0 % and 6.1 / 1.9 / 1.0 / 4.0 cm: two seeds better, two worse; not kept.
   n_timesteps: 3000000
   select_best: {episodes: 16}
   eval_freq: 100000
@@ -90,10 +94,17 @@ rwvtol/Hexacopter-Track-v1: &precise_track
     integral_observation: true
 rwvtol/TiltQuad-Track-v0: *precise_track
 rwvtol/Helicopter-Track-v0:
-  # The plain recipe. The precise one above was tried on seeds 2 and 3 (both 0 % with this one): held-out
-  # success (16 episodes, every 250k steps) peaked at 62.5 % (seed 2) and 100 % (seed 3, 4.6 cm, strict 0 %)
-  # at 2.25-2.5M, then fell to 0 % from 3.25M on, both seeds holding a 25 cm offset at 5M, as the helicopter
-  # hover degraded with the curriculum (above). The selected snapshots flew the 20 evaluation episodes at 45 %
-  # and 100 % success, 11 and 4.6 cm, RMS 0.141 and 0.159 m (this recipe's seeds: 0.08-0.106 m): not kept.
+  # The defaults with a 128-128 net over 5M steps, the position-error integral in the observation and the best
+  # snapshot on held-out episodes. Without the last two (until 2026-12-20) seeds 2 and 3 held an 11 cm offset
+  # (0 % success in the 20 evaluation episodes, seeds 10000..); with them both fly all 20 (RMS 0.083 / 0.090 m,
+  # final 4.5 / 4.3 cm), their held-out success 100 % from 2.75M / 1.5M steps. The precise recipe above was
+  # tried on the same two seeds: held-out success (16 episodes, every 250k steps) peaked at 62.5 % (seed 2) and
+  # 100 % (seed 3, 4.6 cm, strict 0 %) at 2.25-2.5M, then fell to 0 % from 3.25M on, both seeds holding a 25 cm
+  # offset at 5M, as the helicopter hover degraded with the curriculum (above); its selected snapshots flew 45 %
+  # and 100 % of the evaluation episodes, RMS 0.141 and 0.159 m: not kept. About 11.5 minutes a run at
+  # ~7,400 env-steps/s with two sharing the machine.
   n_timesteps: 5000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -1.5, activation_fn: tanh}
+  select_best: {episodes: 16}
+  eval_freq: 250000
+  env_kwargs: {integral_observation: true}

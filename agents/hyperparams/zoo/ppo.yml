@@ -31,6 +31,7 @@ rwvtol/Helicopter-Track-v0:
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs: dict(net_arch=[128, 128], log_std_init=-1.5, activation_fn=nn.Tanh)
+  env_kwargs: {integral_observation: true}
 rwvtol/Hexacopter-Hover-v1:
   n_envs: 32
   n_timesteps: 3000000

@@ -1,6 +1,7 @@
 algo: ppo
 env_id: rwvtol/Helicopter-Track-v0
-env_kwargs: {}
+env_kwargs:
+  integral_observation: true
 seed: 2
 n_envs: 32
 timesteps: 5000000
@@ -10,6 +11,7 @@ normalize:
   clip_obs: 10.0
 action_noise: null
 policy: MlpPolicy
+frame_stack: 1
 hyperparams:
   n_steps: 128
   batch_size: 1024
@@ -26,3 +28,6 @@ hyperparams:
     log_std_init: -1.5
     activation_fn: tanh
 curriculum: null
+select_best:
+  episodes: 16
+  eval_freq: 250000
