@@ -35,7 +35,9 @@ rwvtol/Hexacopter-Hover-v1: &precise_hover
   # Half the budget (1.5M steps, the same schedule scaled; five seeds, 20 evaluation episodes each) to shorten the
   # time to hover: 100 % success on every seed, but median final errors 1.6 / 4.4 / 1.6 / 5.1 / 4.1 cm against
   # 1.2 / 2.1 / 2.0 / 0.8 / 2.0 cm at 3M, and only seed 0 met 2 cm / 0.02 rad in its held-out evaluations (after
-  # 144 s): the 3M budget is what buys the precision.
+  # 144 s): the 3M budget is what buys the precision. Five epochs per update instead of ten (the update is ~60 %
+  # of a run's time): seeds 0 and 1 were still 1.4 / 1.7 m off on their held-out episodes at 700k steps, where
+  # ten epochs were at 7.4 / 9.2 cm (stopped there; not kept).
   n_timesteps: 3000000
   learning_rate: linear_0.0003
   use_sde: true
