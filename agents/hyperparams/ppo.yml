@@ -104,7 +104,7 @@ rwvtol/Helicopter-Track-v0:
   # 100 % (seed 3, 4.6 cm, strict 0 %) at 2.25-2.5M, then fell to 0 % from 3.25M on, both seeds holding a 25 cm
   # offset at 5M, as the helicopter hover degraded with the curriculum (above); its selected snapshots flew 45 %
   # and 100 % of the evaluation episodes, RMS 0.141 and 0.159 m: not kept. About 11.5 minutes a run at
-  # ~7,400 env-steps/s with two sharing the machine.
+  # ~7,400 env-steps/s with two sharing the machine (21-26 minutes with four).
   n_timesteps: 5000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -1.5, activation_fn: tanh}
   select_best: {episodes: 16}
