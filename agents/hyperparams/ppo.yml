@@ -55,7 +55,7 @@ rwvtol/Helicopter-Hover-v0:
   # but seeds 1 and 2 degraded once the curriculum reached the full initial states (seed 2: 14 cm at 0.6M steps,
   # 80-90 cm from 1.5M on), so their best snapshots were early and imprecise (5.7 and 10.6 cm). The
   # position-error integral in the observation (integral_observation, which fixed Helicopter-Track's offsets) was
-  # tried on seeds 0-3 (20 evaluation episodes each, seeds 10000..; about 10 minutes a run with four sharing):
+  # tried on seeds 0-3 (20 evaluation episodes each, seeds 10000..; 10-14 minutes a run with four sharing):
   # strict success 60 / 0 / 0 / 15 % and median final error 1.8 / 5.4 / 3.5 / 3.7 cm against this recipe's
   # 10 / 70 / 100 / 0 % and 6.1 / 1.9 / 1.0 / 4.0 cm: two seeds better, two worse; not kept.
   n_timesteps: 3000000
