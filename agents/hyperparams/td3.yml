@@ -21,8 +21,8 @@
 # steps, 3-step returns, curriculum until 0.5, the precise reward; pi and qf 256-256, no action noise: it
 # explores with its entropy term) on seed 0: held-out error 2.5 m at 50k steps, 0.78 m at 150k, 0.44 m at 300k;
 # 0 % success, 0.33 m / 0.17 rad on the 20 evaluation episodes. Closer than TD3, but not a hover, and at 32 ms
-# per gradient step (TD3's 128-128 update: 6 ms, both idle with one torch thread) the run took 3,850 s beside
-# other work (not kept).
+# per gradient step (TD3's 128-128 update: 6 ms, SAC's at 256-256: 25 ms, all idle with one torch thread) the
+# run took 3,850 s beside other work (not kept).
 # On Hexacopter-Hover the recipe runs 600k steps (below): the same settings to 600k steps (curriculum until 0.25)
 # took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to 100 % strict, 1.2 and
 # 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the way swing (seed 1:
