@@ -44,6 +44,7 @@ import contextlib
 import csv
 import dataclasses
 import json
+import math
 import os
 import re
 import shlex
@@ -152,6 +153,16 @@ class TrainConfig:
     threads: int = 1
 
 
+def _check_in(name: str, value: Any, left: str, low: float, high: float, right: str) -> None:
+    """Raise ``ValueError`` naming ``curriculum.<name>`` unless ``value`` is a number in the interval."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"curriculum.{name} must be a number, got {value!r}")
+    above = value > low if left == "(" else value >= low
+    below = value < high if right == ")" else value <= high
+    if not (above and below):
+        raise ValueError(f"curriculum.{name} must be in {left}{low:g}, {high:g}{right}, got {value}")
+
+
 @dataclass(frozen=True)
 class Curriculum:
     """Initial-state curriculum: the random initial state's half-widths grow from ``start`` to the task's own.
@@ -162,21 +173,43 @@ class Curriculum:
     steps from the full distribution. It is a function of the step count, so a resumed run continues it; the
     evaluation env always runs the full distribution. YAML: ``curriculum: {start: 0.1, until: 0.5}``.
 
+    With ``final`` and ``final_from`` the scale drops to ``final`` from ``final_from`` × the timesteps on: a
+    precision phase, optionally at a constant ``final_learning_rate`` (instead of the run's schedule, which has
+    decayed by then). Episodes from the full distribution spend their first seconds on the approach, whose
+    large advantages drown the small ones of the last centimetres of the hold; near-setpoint episodes give
+    the whole batch to the hold, which sets the final error. YAML: ``curriculum: {start: 0.1, until: 0.25,
+    final: 0.1, final_from: 0.85, final_learning_rate: 0.0001}``.
+
     Attributes:
         start: Scale at the first step, in [0, 1].
         until: Fraction of the run's timesteps at which the scale reaches 1, in (0, 1].
+        final: Scale of the precision phase, in [0, 1] (``None``: no precision phase).
+        final_from: Fraction of the run's timesteps at which the precision phase begins, in (``until``, 1).
+        final_learning_rate: Constant learning rate of the precision phase, > 0 (``None``: the run's schedule).
     """
 
     start: float
     until: float
+    final: float | None = None
+    final_from: float | None = None
+    final_learning_rate: float | None = None
 
     def __post_init__(self) -> None:
-        for name, value, low_open in (("start", self.start, False), ("until", self.until, True)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"curriculum.{name} must be a number, got {value!r}")
-            above_low = value > 0.0 if low_open else value >= 0.0
-            if not (above_low and value <= 1.0):
-                raise ValueError(f"curriculum.{name} must be in {'(0, 1]' if low_open else '[0, 1]'}, got {value}")
+        if (self.final is None) != (self.final_from is None):
+            raise ValueError("curriculum.final and curriculum.final_from must be given together")
+        if self.final_learning_rate is not None:
+            if self.final is None:
+                raise ValueError("curriculum.final_learning_rate needs a precision phase (final and final_from)")
+            _check_in("final_learning_rate", self.final_learning_rate, "(", 0.0, math.inf, ")")
+        _check_in("start", self.start, "[", 0.0, 1.0, "]")
+        _check_in("until", self.until, "(", 0.0, 1.0, "]")
+        if self.final is not None:
+            _check_in("final", self.final, "[", 0.0, 1.0, "]")
+            _check_in("final_from", self.final_from, "(", self.until, 1.0, ")")
+
+    def record(self) -> dict[str, float]:
+        """The ``curriculum`` entry of a run's ``config.yml``: the YAML entry's keys, as given."""
+        return {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
 
     @classmethod
     def from_hyperparams(cls, raw: Any) -> Curriculum | None:
@@ -187,17 +220,35 @@ class Curriculum:
         """
         if raw is None:
             return None
-        if not isinstance(raw, dict) or set(raw) != {"start", "until"}:
-            raise ValueError(f"curriculum must be a mapping with keys 'start' and 'until', got {raw!r}")
-        return cls(start=raw["start"], until=raw["until"])
+        fields = {f.name for f in dataclasses.fields(cls)}
+        if not isinstance(raw, dict) or not {"start", "until"} <= set(raw) <= fields:
+            raise ValueError(
+                "curriculum must be a mapping with keys 'start' and 'until' (and for a precision phase 'final', "
+                f"'final_from', optionally 'final_learning_rate'), got {raw!r}"
+            )
+        return cls(**raw)
+
+    def in_final_phase(self, step: int, timesteps: int) -> bool:
+        """Whether ``step`` of a run of ``timesteps`` steps lies in the precision phase."""
+        return self.final is not None and step >= self.final_from * timesteps
 
     def scale(self, step: int, timesteps: int) -> float:
         """The initial-state scale at ``step`` of a run of ``timesteps`` steps."""
+        if self.in_final_phase(step, timesteps):
+            return self.final
         progress = min(1.0, step / max(1.0, self.until * timesteps))
         return self.start + (1.0 - self.start) * progress
 
+    def apply(self, model: Any, step: int, timesteps: int) -> float:
+        """Set the precision phase's learning rate on ``model`` where due; return the scale at ``step``."""
+        if self.final_learning_rate is not None and self.in_final_phase(step, timesteps):
+            from stable_baselines3.common.utils import get_schedule_fn
+
+            model.lr_schedule = get_schedule_fn(float(self.final_learning_rate))
+        return self.scale(step, timesteps)
+
     def callback(self, timesteps: int) -> Any:
-        """An SB3 callback setting the training env's scale before each rollout."""
+        """An SB3 callback setting the training env's scale (and the phase's learning rate) before each rollout."""
         from stable_baselines3.common.callbacks import BaseCallback
 
         curriculum = self
@@ -207,7 +258,7 @@ class Curriculum:
                 self._on_rollout_start()
 
             def _on_rollout_start(self) -> None:
-                scale = curriculum.scale(self.num_timesteps, timesteps)
+                scale = curriculum.apply(self.model, self.num_timesteps, timesteps)
                 self.training_env.set_attr("initial_state_scale", scale)
                 self.logger.record("train/initial_state_scale", scale)
 
@@ -837,7 +888,7 @@ def train(cfg: TrainConfig) -> Path:
         "policy": policy,
         "frame_stack": frame_stack,
         "hyperparams": hp,
-        "curriculum": dataclasses.asdict(curriculum) if curriculum else None,
+        "curriculum": curriculum.record() if curriculum else None,
         # with the evaluation interval: it sets the candidates, so it belongs to the recipe of the shipped model
         "select_best": selection.record(eval_freq) if selection else None,
     }

@@ -58,17 +58,20 @@ class InitialStateCurriculum(BaseCallback):
     Args:
         start: Initial-state scale at the first step, in [0, 1].
         until: Fraction of the run's timesteps at which the scale reaches 1, in (0, 1].
+        final: Scale of the precision phase, in [0, 1] (``None``: none).
+        final_from: Fraction of the run's timesteps at which the precision phase begins.
+        final_learning_rate: Constant learning rate of the precision phase (``None``: the run's schedule).
     """
 
-    def __init__(self, start: float, until: float) -> None:
+    def __init__(self, start: float, until: float, **precision_phase: float) -> None:
         super().__init__()
-        self.curriculum = Curriculum(start=start, until=until)
+        self.curriculum = Curriculum(start=start, until=until, **precision_phase)
 
     def _on_training_start(self) -> None:
         self._on_rollout_start()
 
     def _on_rollout_start(self) -> None:
-        scale = self.curriculum.scale(self.num_timesteps, self.model._total_timesteps)
+        scale = self.curriculum.apply(self.model, self.num_timesteps, self.model._total_timesteps)
         self.training_env.env_method("set_wrapper_attr", "initial_state_scale", scale)
         self.logger.record("train/initial_state_scale", scale)
 

@@ -154,10 +154,35 @@ def test_curriculum_schedule_and_bad_entries():
     assert c.scale(250, 1000) == pytest.approx(0.55)
     assert c.scale(500, 1000) == c.scale(900, 1000) == pytest.approx(1.0)
     assert Curriculum.from_hyperparams(None) is None
+    assert c.record() == {"start": 0.1, "until": 0.5}  # config.yml keeps the YAML entry as given
     for raw, match in (({"start": 0.1}, "keys"), ({"start": -0.1, "until": 0.5}, "start"),
                        ({"start": 0.1, "until": 0.0}, "until"), ("fast", "mapping")):  # fmt: skip
         with pytest.raises(ValueError, match=match):
             Curriculum.from_hyperparams(raw)
+
+
+def test_curriculum_precision_phase_drops_the_scale_for_the_last_part_of_the_run():
+    from rwvtol_gym.training import Curriculum
+
+    raw = {"start": 0.1, "until": 0.25, "final": 0.2, "final_from": 0.8}
+    c = Curriculum.from_hyperparams(raw)
+    assert c.scale(0, 1000) == pytest.approx(0.1)
+    assert c.scale(250, 1000) == c.scale(799, 1000) == pytest.approx(1.0)
+    assert c.scale(800, 1000) == c.scale(1000, 1000) == pytest.approx(0.2)
+    assert c.record() == raw
+    bad = (
+        ({"start": 0.1, "until": 0.25, "final": 0.2}, "together"),
+        ({"start": 0.1, "until": 0.25, "final_learning_rate": 1e-4}, "needs a precision phase"),
+        ({"start": 0.1, "until": 0.25, "final": 0.2, "final_from": 0.9, "final_learning_rate": 0}, "learning_rate"),
+        ({"start": 0.1, "until": 0.25, "finale": 0.2}, "keys"),
+        ({"start": 0.1, "until": 0.5, "final": 0.2, "final_from": 0.4}, r"final_from must be in \(0.5, 1\)"),
+        ({"start": 0.1, "until": 0.5, "final": 0.2, "final_from": 1.0}, "final_from"),
+        ({"start": 0.1, "until": 0.5, "final": 1.5, "final_from": 0.9}, r"final must be in \[0, 1\]"),
+        ({"start": 0.1, "until": 0.5, "final": None, "final_from": 0.9}, "together"),
+    )
+    for entry, match in bad:
+        with pytest.raises(ValueError, match=match):
+            Curriculum.from_hyperparams(entry)
 
 
 def test_curriculum_and_gsde_run_and_log_precision(tmp_path):
@@ -165,7 +190,8 @@ def test_curriculum_and_gsde_run_and_log_precision(tmp_path):
     # harness's precision metrics land in progress.csv) and the precision kernel of the reward.
     hp = {
         "n_envs": 4, "n_steps": 64, "batch_size": 128, "n_epochs": 1, "eval_freq": 512, "checkpoint_freq": 512,
-        "use_sde": True, "sde_sample_freq": 4, "curriculum": {"start": 0.2, "until": 0.5},
+        "use_sde": True, "sde_sample_freq": 4,
+        "curriculum": {"start": 0.2, "until": 0.25, "final": 0.3, "final_from": 0.45, "final_learning_rate": 0.001},
         "policy_kwargs": {"net_arch": [16, 16], "log_std_init": -3.0},
         "env_kwargs": {"reward_weights": {"precision": 0.5}},
     }  # fmt: skip
@@ -178,11 +204,15 @@ def test_curriculum_and_gsde_run_and_log_precision(tmp_path):
 
     rows = list(csv.DictReader((out / "progress.csv").open()))
     scales = [float(row["train/initial_state_scale"]) for row in rows if row.get("train/initial_state_scale")]
-    # rollouts start at steps 0, 256, 512, 768 of 1024: the scale rises from 0.2 to 1 at half the run
-    assert scales == pytest.approx([0.2, 0.6, 1.0, 1.0])
+    # rollouts start at steps 0, 256, 512, 768 of 1024: the scale rises from 0.2 to 1 at a quarter of the run;
+    # the precision phase from 45 % of it starts the last two rollouts' episodes at 0.3 and trains at its own
+    # rate (a row logs the update after the rollout before it; the last update is not logged)
+    assert scales == pytest.approx([0.2, 1.0, 0.3, 0.3])
+    rates = [float(row["train/learning_rate"]) for row in rows if row.get("train/learning_rate")]
+    assert rates == pytest.approx([3e-4, 3e-4, 1e-3])
     assert any(row.get("eval/strict_success") not in (None, "") for row in rows)
     config = yaml.safe_load((out / "config.yml").read_text())
-    assert config["curriculum"] == {"start": 0.2, "until": 0.5} and config["hyperparams"]["use_sde"] is True
+    assert config["curriculum"] == hp["curriculum"] and config["hyperparams"]["use_sde"] is True
     assert load_agent(out).env_kwargs == {"reward_weights": {"precision": 0.5}}
 
 
