@@ -242,9 +242,8 @@ class Curriculum:
     def apply(self, model: Any, step: int, timesteps: int) -> float:
         """Set the precision phase's learning rate on ``model`` where due; return the scale at ``step``."""
         if self.final_learning_rate is not None and self.in_final_phase(step, timesteps):
-            from stable_baselines3.common.utils import get_schedule_fn
-
-            model.lr_schedule = get_schedule_fn(float(self.final_learning_rate))
+            rate = float(self.final_learning_rate)
+            model.lr_schedule = lambda _progress_remaining: rate  # SB3 calls it before every update
         return self.scale(step, timesteps)
 
     def callback(self, timesteps: int) -> Any:

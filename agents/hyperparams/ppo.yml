@@ -17,38 +17,50 @@ default:
   checkpoint_freq: 250000
 # Per-env budgets: the Hexacopter hovers after 1M steps; the tilted-pose TiltQuad task, the helicopter and the
 # tracking tasks need longer (measured: at 1M steps they hovered 15-30 cm off or left the flight volume).
-rwvtol/Hexacopter-Hover-v1: &precise_hover
-  # The precise, seed-robust recipe (issue 13). Measured on Hexacopter-Hover (20 evaluation episodes, seeds
-  # 10000..): the defaults above end 4-12 cm off with 5-100 % success depending on the training seed (seed 7:
-  # 5 %, 11.7 cm, a steady 0.13 rad yaw offset). What fixed it, one change at a time on the bad seeds:
-  # - reward precision kernel (0.5·exp(-c) + 0.5·exp(-10c)): seed 7 to 75 %, still 9 cm: the wide kernel
-  #   alone hardly separates 1 cm from 5 cm;
-  # - gSDE exploration (state-dependent noise held 8 steps, log_std -3) and an initial-state curriculum
-  #   (half-widths from 10 % to 100 % over the first quarter): seed 7 to 1.5 cm, 100 % strict success. White
-  #   Gaussian noise on rotor speeds averages out through the motor lag, so it hardly explores the constant
-  #   biases that set the hover offset; the curriculum spares the first half-million steps of crashes;
-  # - attitude weight 1.0 (from 0.5) and 3M steps: seed 1 from 5 cm / 0.03 rad yaw to 7 mm / 0.001 rad.
-  # Over five fresh seeds it is still not seed-robust (strict success 0-50 % per seed, median final error
-  # 2.0-4.2 cm; see the README's benchmark). Tried and not kept: linear LR decay helps seeds 0 and 2 (85 % ->
-  # 100 %, 5.6 -> 2.0 cm) and hurts seed 1 (0.74 -> 3.5 cm), kept for the fewer crashes; precision 0.75 / scale 20
-  # (seed 1: 60 % success); integral_observation (seeds 0 / 3: 4.6 / 3.3 cm, no better).
-  # Half the budget (1.5M steps, the same schedule scaled; five seeds, 20 evaluation episodes each) to shorten the
-  # time to hover: 100 % success on every seed, but median final errors 1.6 / 4.4 / 1.6 / 5.1 / 4.1 cm against
-  # 1.2 / 2.1 / 2.0 / 0.8 / 2.0 cm at 3M, and only seed 0 met 2 cm / 0.02 rad in its held-out evaluations (after
-  # 144 s): the 3M budget is what buys the precision. Five epochs per update instead of ten (the update is ~60 %
-  # of a run's time): seeds 0 and 1 were still 1.4 / 1.7 m off on their held-out episodes at 700k steps, where
-  # ten epochs were at 7.4 / 9.2 cm (stopped there; not kept).
-  n_timesteps: 3000000
-  learning_rate: linear_0.0003
-  use_sde: true
-  sde_sample_freq: 8
-  policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0, activation_fn: tanh}
-  curriculum: {start: 0.1, until: 0.25}
-  env_kwargs: {reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}}
-  # Ship the best snapshot on 16 held-out episodes (seeds 20000..), judged every 100k steps: the offset wanders
-  # from update to update (0.7-11 cm across one run's evaluations), and the last one was never the best.
-  select_best: {episodes: 16}
-  eval_freq: 100000
+rwvtol/Hexacopter-Hover-v1:
+  <<: &precise_hover
+    # The precise, seed-robust recipe (issue 13). Measured on Hexacopter-Hover (20 evaluation episodes, seeds
+    # 10000..): the defaults above end 4-12 cm off with 5-100 % success depending on the training seed (seed 7:
+    # 5 %, 11.7 cm, a steady 0.13 rad yaw offset). What fixed it, one change at a time on the bad seeds:
+    # - reward precision kernel (0.5·exp(-c) + 0.5·exp(-10c)): seed 7 to 75 %, still 9 cm: the wide kernel
+    #   alone hardly separates 1 cm from 5 cm;
+    # - gSDE exploration (state-dependent noise held 8 steps, log_std -3) and an initial-state curriculum
+    #   (half-widths from 10 % to 100 % over the first quarter): seed 7 to 1.5 cm, 100 % strict success. White
+    #   Gaussian noise on rotor speeds averages out through the motor lag, so it hardly explores the constant
+    #   biases that set the hover offset; the curriculum spares the first half-million steps of crashes;
+    # - attitude weight 1.0 (from 0.5) and 3M steps: seed 1 from 5 cm / 0.03 rad yaw to 7 mm / 0.001 rad.
+    # Over five fresh seeds it is still not seed-robust (strict success 0-50 % per seed, median final error
+    # 2.0-4.2 cm; see the README's benchmark). Tried and not kept: linear LR decay helps seeds 0 and 2 (85 % ->
+    # 100 %, 5.6 -> 2.0 cm) and hurts seed 1 (0.74 -> 3.5 cm), kept for the fewer crashes; precision 0.75 / scale 20
+    # (seed 1: 60 % success); integral_observation (seeds 0 / 3: 4.6 / 3.3 cm, no better).
+    # Half the budget (1.5M steps, the same schedule scaled; five seeds, 20 evaluation episodes each) to shorten the
+    # time to hover: 100 % success on every seed, but median final errors 1.6 / 4.4 / 1.6 / 5.1 / 4.1 cm against
+    # 1.2 / 2.1 / 2.0 / 0.8 / 2.0 cm at 3M, and only seed 0 met 2 cm / 0.02 rad in its held-out evaluations (after
+    # 144 s): the 3M budget is what buys the precision. Five epochs per update instead of ten (the update is ~60 %
+    # of a run's time): seeds 0 and 1 were still 1.4 / 1.7 m off on their held-out episodes at 700k steps, where
+    # ten epochs were at 7.4 / 9.2 cm (stopped there; not kept).
+    n_timesteps: 3000000
+    learning_rate: linear_0.0003
+    use_sde: true
+    sde_sample_freq: 8
+    policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0, activation_fn: tanh}
+    curriculum: {start: 0.1, until: 0.25}
+    env_kwargs: {reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}}
+    # Ship the best snapshot on 16 held-out episodes (seeds 20000..), judged every 100k steps: the offset wanders
+    # from update to update (0.7-11 cm across one run's evaluations), and the last one was never the best.
+    select_best: {episodes: 16}
+    eval_freq: 100000
+  # The precision phase (curriculum.final*): from 86 % of the run (3.0M of 3.5M steps) episodes start at 10 % of
+  # the initial-state half-widths and the learning rate holds at 1e-4. Found on two retrains of seeds 1 and 2 (3M
+  # steps, checkpoints every 50k): their hold offsets stayed at 2.5-7 and 5-15 cm over the last million steps;
+  # averaging 5 or 10 consecutive snapshots' weights did not shrink them (4.4-7.3 cm), nor did the last
+  # snapshot's observation statistics; nor did the exploration noise explain them (the stochastic policy's
+  # mean offset was as large). Fine-tuning the 3M models for 500k steps (16 held-out episodes, seeds 20000..)
+  # at scale 0.1 and 1e-4 took seed 1 from 2.5 to 0.7-1.5 cm and seed 2 from 14 to 3.3 cm; at full scale
+  # (same rate and steps) to 1.1-2.1 and 8-13 cm; at scale 0.1 with the recipe's decayed rate (5e-5 to 0 from
+  # 2.5M) not at all (2.8 and 6.8 cm).
+  n_timesteps: 3500000
+  curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.86, final_learning_rate: 0.0001}
 rwvtol/Helicopter-Hover-v0:
   # The defaults, 3M steps, and the best snapshot on held-out episodes. The hexacopter's precise recipe (gSDE,
   # log_std -3, curriculum, precision kernel, attitude 1.0) was tried on seeds 0-2: seed 0 2.1 cm (50 % strict),
@@ -70,6 +82,16 @@ rwvtol/TiltQuad-Hover-v0:
   # its tilts frozen 3-13 cm from the pose: a steady offset. With the integral of the position error in the
   # observation (integral_observation, the information an integrator gives the rivals) the same seeds reached
   # 100 / 95 / 95 / 85 / 85 % (median final error 3.3-6.3 cm, 0.023-0.037 rad), 11-12 minutes a run with two sharing the machine.
+  # A lead, not yet a 5-seed recipe: fine-tuning the shipped seeds 1 and 3 for 500k steps as the hexacopter's
+  # precision phase does (scale 0.1, learning rate 1e-4) took them from 5.9 / 6.5 cm and 0.057 / 0.052 rad to
+  # 2.0 / 2.8 cm and 0.019 / 0.029 rad on 16 held-out episodes (seeds 20000..; strict success 0 % to 31 / 19 %).
+  # Tried and not kept: the attitude-error integral in the observation as well (seeds 1 and 3, 4M steps): 70 /
+  # 85 % success, 7.2 / 5.4 cm, 0.029 / 0.015 rad on the 20 evaluation episodes against this recipe's 95 / 85 %,
+  # 3.3 / 5.4 cm, 0.037 / 0.026 rad (attitude closer, position farther); tanh(e / 5 cm) and tanh(e_R / 0.05 rad)
+  # in the observation beside the raw errors (to magnify the last centimetres): nothing learned by 2.8M steps
+  # (held-out 1.1 and 3.9 m), stopped. This recipe's policies are low-gain near the pose: ∂action/∂e_p at the
+  # end of an episode 0.7-1.1 per m (TiltQuad-Track's agent: 1.9-6.6), growing with training (0.23 at 2M steps,
+  # 0.6-0.9 at 4M), so offsets of a few centimetres decay at ~0.5 cm/s and are still shrinking at 10 s.
   <<: *precise_hover
   n_timesteps: 4000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh}

@@ -34,7 +34,7 @@ rwvtol/Helicopter-Track-v0:
   env_kwargs: {integral_observation: true}
 rwvtol/Hexacopter-Hover-v1:
   n_envs: 32
-  n_timesteps: 3000000
+  n_timesteps: 3500000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
   n_steps: 128
@@ -48,7 +48,7 @@ rwvtol/Hexacopter-Hover-v1:
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-3.0, activation_fn=nn.Tanh)
   use_sde: true
   sde_sample_freq: 8
-  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {final: 0.1, final_from: 0.86, final_learning_rate: 0.0001, start: 0.1, until: 0.25}}]
   env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/Hexacopter-Track-v1:
   n_envs: 32

@@ -7,13 +7,14 @@ env_kwargs:
     attitude: 1.0
 seed: 4
 n_envs: 32
-timesteps: 3000000
+timesteps: 3500000
 normalize:
   norm_obs: true
   norm_reward: true
   clip_obs: 10.0
 action_noise: null
 policy: MlpPolicy
+frame_stack: 1
 hyperparams:
   n_steps: 128
   batch_size: 1024
@@ -34,6 +35,9 @@ hyperparams:
 curriculum:
   start: 0.1
   until: 0.25
+  final: 0.1
+  final_from: 0.86
+  final_learning_rate: 0.0001
 select_best:
   episodes: 16
   eval_freq: 100000
