@@ -175,10 +175,11 @@ class Curriculum:
 
     With ``final`` and ``final_from`` the scale drops to ``final`` from ``final_from`` × the timesteps on: a
     precision phase, optionally at a constant ``final_learning_rate`` (instead of the run's schedule, which has
-    decayed by then). Episodes from the full distribution spend their first seconds on the approach, whose
-    large advantages drown the small ones of the last centimetres of the hold; near-setpoint episodes give
-    the whole batch to the hold, which sets the final error. YAML: ``curriculum: {start: 0.1, until: 0.25,
-    final: 0.1, final_from: 0.85, final_learning_rate: 0.0001}``.
+    decayed by then). The intent: episodes from the full distribution spend their first seconds on the
+    approach, whose large advantages may drown the small ones of the last centimetres of the hold, while
+    near-setpoint episodes give the whole batch to the hold, which sets the final error (what it buys on the
+    shipped recipe is measured in the README). YAML: ``curriculum: {start: 0.1, until: 0.25, final: 0.1,
+    final_from: 0.85, final_learning_rate: 0.0001}``.
 
     Attributes:
         start: Scale at the first step, in [0, 1].

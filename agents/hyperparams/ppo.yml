@@ -58,7 +58,9 @@ rwvtol/Hexacopter-Hover-v1:
   # mean offset was as large). Fine-tuning the 3M models for 500k steps (16 held-out episodes, seeds 20000..)
   # at scale 0.1 and 1e-4 took seed 1 from 2.5 to 0.7-1.5 cm and seed 2 from 14 to 3.3 cm; at full scale
   # (same rate and steps) to 1.1-2.1 and 8-13 cm; at scale 0.1 with the recipe's decayed rate (5e-5 to 0 from
-  # 2.5M) not at all (2.8 and 6.8 cm).
+  # 2.5M) not at all (2.8 and 6.8 cm). Over five seeds with this recipe (20 evaluation episodes each): strict
+  # success 95 / 100 / 95 / 95 / 45 %, median final error 1.3 / 1.7 / 1.7 / 1.0 / 2.2 cm, but only seed 0's shipped
+  # snapshot comes from the phase, and its held-out error fell in the phase on one seed of five (see the README).
   n_timesteps: 3500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.86, final_learning_rate: 0.0001}
 rwvtol/Helicopter-Hover-v0:
@@ -90,8 +92,9 @@ rwvtol/TiltQuad-Hover-v0:
   # 3.3 / 5.4 cm, 0.037 / 0.026 rad (attitude closer, position farther); tanh(e / 5 cm) and tanh(e_R / 0.05 rad)
   # in the observation beside the raw errors (to magnify the last centimetres): nothing learned by 2.8M steps
   # (held-out 1.1 and 3.9 m), stopped. This recipe's policies are low-gain near the pose: ∂action/∂e_p at the
-  # end of an episode 0.7-1.1 per m (TiltQuad-Track's agent: 1.9-6.6), growing with training (0.23 at 2M steps,
-  # 0.6-0.9 at 4M), so offsets of a few centimetres decay at ~0.5 cm/s and are still shrinking at 10 s.
+  # end of an episode 0.7-1.1 per m (TiltQuad-Track's agent: 1.9-6.6), growing with training (in the attitude-
+  # integral run: 0.23 at 2M steps, 0.6-0.9 at 4M), so offsets of a few centimetres decay at ~0.5 cm/s and are
+  # still shrinking at 10 s.
   <<: *precise_hover
   n_timesteps: 4000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh}
