@@ -29,8 +29,8 @@ rwvtol/Hexacopter-Hover-v1:
     #   Gaussian noise on rotor speeds averages out through the motor lag, so it hardly explores the constant
     #   biases that set the hover offset; the curriculum spares the first half-million steps of crashes;
     # - attitude weight 1.0 (from 0.5) and 3M steps: seed 1 from 5 cm / 0.03 rad yaw to 7 mm / 0.001 rad.
-    # Over five fresh seeds it is still not seed-robust (strict success 0-50 % per seed, median final error
-    # 2.0-4.2 cm; see the README's benchmark). Tried and not kept: linear LR decay helps seeds 0 and 2 (85 % ->
+    # Over five fresh seeds these changes alone (before select_best, below) were not seed-robust (strict success
+    # 0-50 % per seed, median final error 2.0-4.2 cm). Tried and not kept: linear LR decay helps seeds 0 and 2 (85 % ->
     # 100 %, 5.6 -> 2.0 cm) and hurts seed 1 (0.74 -> 3.5 cm), kept for the fewer crashes; precision 0.75 / scale 20
     # (seed 1: 60 % success); integral_observation (seeds 0 / 3: 4.6 / 3.3 cm, no better).
     # Half the budget (1.5M steps, the same schedule scaled; five seeds, 20 evaluation episodes each) to shorten the
