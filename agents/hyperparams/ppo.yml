@@ -87,6 +87,11 @@ rwvtol/TiltQuad-Hover-v0:
   # A lead, not yet a 5-seed recipe: fine-tuning the shipped seeds 1 and 3 for 500k steps as the hexacopter's
   # precision phase does (scale 0.1, learning rate 1e-4) took them from 5.9 / 6.5 cm and 0.057 / 0.052 rad to
   # 2.0 / 2.8 cm and 0.019 / 0.029 rad on 16 held-out episodes (seeds 20000..; strict success 0 % to 31 / 19 %).
+  # As a recipe (n_timesteps 4500000, curriculum {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89,
+  # final_learning_rate: 0.0001}; pilots on seeds 1 and 3, two at a time at ~6,000 env-steps/s, ~13 minutes each),
+  # both shipped their last snapshot, from the phase: 90 / 90 % success, strict 35 / 35 %, median final error 3.4 /
+  # 2.1 cm and 0.013 / 0.017 rad on the 20 evaluation episodes (this recipe's agents: 95 / 85 %, 0 / 5 %, 3.3 / 5.4
+  # cm, 0.037 / 0.026 rad). Not shipped until all five seeds are trained and benchmarked.
   # Tried and not kept: the attitude-error integral in the observation as well (seeds 1 and 3, 4M steps): 70 /
   # 85 % success, 7.2 / 5.4 cm, 0.029 / 0.015 rad on the 20 evaluation episodes against this recipe's 95 / 85 %,
   # 3.3 / 5.4 cm, 0.037 / 0.026 rad (attitude closer, position farther); tanh(e / 5 cm) and tanh(e_R / 0.05 rad)
