@@ -52,10 +52,10 @@ rwvtol/Hexacopter-Hover-v1:
     eval_freq: 100000
   # The precision phase (curriculum.final*): from 86 % of the run (3.0M of 3.5M steps) episodes start at 10 % of
   # the initial-state half-widths and the learning rate holds at 1e-4. Found on two retrains of seeds 1 and 2 (3M
-  # steps, checkpoints every 50k): their hold offsets stayed at 2.5-7 and 5-15 cm over the last million steps;
-  # averaging 5 or 10 consecutive snapshots' weights did not shrink them (4.4-7.3 cm), nor did the last
-  # snapshot's observation statistics; nor did the exploration noise explain them (the stochastic policy's
-  # mean offset was as large). Fine-tuning the 3M models for 500k steps (16 held-out episodes, seeds 20000..)
+  # steps, checkpoints every 50k): their hold offsets stayed at 2.5-7.6 and 4.8-15 cm over the last million
+  # steps; averaging 5 or 10 consecutive snapshots' weights did not shrink them (4.4-7.3 and 5.8-14 cm), the last
+  # snapshot's observation statistics moved nine of ten late snapshots by under 2 cm (one from 14 to 5.6 cm), and
+  # the exploration noise did not explain them (the stochastic policy's mean offset was as large). Fine-tuning the 3M models for 500k steps (16 held-out episodes, seeds 20000..)
   # at scale 0.1 and 1e-4 took seed 1 from 2.5 to 0.7-1.5 cm and seed 2 from 14 to 3.3 cm; at full scale
   # (same rate and steps) to 1.1-2.1 and 8-13 cm; at scale 0.1 with the recipe's decayed rate (5e-5 to 0 from
   # 2.5M) not at all (2.8 and 6.8 cm). Over five seeds with this recipe (20 evaluation episodes each): strict
