@@ -44,6 +44,10 @@ rwvtol/Hexacopter-Hover-v1: &dr_precise_hover
 # The other five envs (issue 14): each env's recipe of ppo.yml, with the same memory (8 stacked observations),
 # the same randomisation and the best snapshot on held-out randomised episodes.
 rwvtol/TiltQuad-Hover-v0:
+  # The shipped agent (one seed, this entry) hovers in 10 % of the benchmark's episodes. ppo.yml's newer
+  # TiltQuad-Hover recipe on these ranges (the position-error integral in the observation, 4.5M steps with the
+  # precision phase; seed 0, 2026-12-20) did not learn either: held-out error 0.6-1.3 m from 2.7M steps on, and
+  # on the 20 evaluation episodes 0 % success, 0.49 m, 20 % crashes.
   <<: *dr_precise_hover
   n_timesteps: 4000000
   policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh}

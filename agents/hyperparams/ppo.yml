@@ -87,21 +87,25 @@ rwvtol/TiltQuad-Hover-v0:
   # A lead, not yet a 5-seed recipe: fine-tuning the shipped seeds 1 and 3 for 500k steps as the hexacopter's
   # precision phase does (scale 0.1, learning rate 1e-4) took them from 5.9 / 6.5 cm and 0.057 / 0.052 rad to
   # 2.0 / 2.8 cm and 0.019 / 0.029 rad on 16 held-out episodes (seeds 20000..; strict success 0 % to 31 / 19 %).
-  # As a recipe (n_timesteps 4500000, curriculum {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89,
-  # final_learning_rate: 0.0001}; pilots on seeds 1 and 3, two at a time at ~6,000 env-steps/s, ~13 minutes each),
-  # both shipped their last snapshot, from the phase: 90 / 90 % success, strict 35 / 35 %, median final error 3.4 /
-  # 2.1 cm and 0.013 / 0.017 rad on the 20 evaluation episodes (this recipe's agents: 95 / 85 %, 0 / 5 %, 3.3 / 5.4
-  # cm, 0.037 / 0.026 rad). Not shipped until all five seeds are trained and benchmarked.
+  # This recipe makes that phase part of the run: 4.5M steps (was 4M), the last 11 % (from 4.0M) starting near the
+  # pose (scale 0.1) at a held learning rate of 1e-4; four of five seeds ship a snapshot from the phase (seed 0
+  # from 4.2M), 13-17 minutes a run here with two sharing the cores. On 100 fresh episodes a seed (60000..60099)
+  # against the 4M recipe's agents: success 82-97 % (86-95 %), strict 5-35 % (1-4 %), median final error 2.0-5.1
+  # cm (4.4-5.2) and 0.015-0.022 rad (0.024-0.043), but crashes in 1-9 % of episodes (0-1 %), all in the first
+  # 1.3-4.5 s. Within each run the phase bought the precision (its 4.0M checkpoint on the same episodes: 2.4-7.3
+  # cm, strict 1-21 %) and not the crashes (1-12 % at 4.0M already: these runs crash more than the 4M recipe's
+  # selected snapshots did).
   # Tried and not kept: the attitude-error integral in the observation as well (seeds 1 and 3, 4M steps): 70 /
-  # 85 % success, 7.2 / 5.4 cm, 0.029 / 0.015 rad on the 20 evaluation episodes against this recipe's 95 / 85 %,
+  # 85 % success, 7.2 / 5.4 cm, 0.029 / 0.015 rad on the 20 evaluation episodes against the 4M recipe's 95 / 85 %,
   # 3.3 / 5.4 cm, 0.037 / 0.026 rad (attitude closer, position farther); tanh(e / 5 cm) and tanh(e_R / 0.05 rad)
   # in the observation beside the raw errors (to magnify the last centimetres): nothing learned by 2.8M steps
-  # (held-out 1.1 and 3.9 m), stopped. This recipe's policies are low-gain near the pose: ∂action/∂e_p at the
+  # (held-out 1.1 and 3.9 m), stopped. The 4M recipe's policies are low-gain near the pose: ∂action/∂e_p at the
   # end of an episode 0.7-1.1 per m (TiltQuad-Track's agent: 1.9-6.6), growing with training (in the attitude-
   # integral run: 0.23 at 2M steps, 0.6-0.9 at 4M), so offsets of a few centimetres decay at ~0.5 cm/s and are
   # still shrinking at 10 s.
   <<: *precise_hover
-  n_timesteps: 4000000
+  n_timesteps: 4500000
+  curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89, final_learning_rate: 0.0001}
   policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh}
   checkpoint_freq: 500000
   env_kwargs:

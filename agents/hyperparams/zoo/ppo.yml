@@ -70,7 +70,7 @@ rwvtol/Hexacopter-Track-v1:
   env_kwargs: {integral_observation: true, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/TiltQuad-Hover-v0:
   n_envs: 32
-  n_timesteps: 4000000
+  n_timesteps: 4500000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
   n_steps: 128
@@ -84,7 +84,7 @@ rwvtol/TiltQuad-Hover-v0:
   policy_kwargs: dict(net_arch=[128, 128], log_std_init=-3.0, activation_fn=nn.Tanh)
   use_sde: true
   sde_sample_freq: 8
-  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.25}}]
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {final: 0.1, final_from: 0.89, final_learning_rate: 0.0001, start: 0.1, until: 0.25}}]
   env_kwargs: {integral_observation: true, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/TiltQuad-Track-v0:
   n_envs: 32
