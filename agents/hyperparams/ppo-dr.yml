@@ -53,7 +53,8 @@ rwvtol/TiltQuad-Hover-v0:
   policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh}
   checkpoint_freq: 500000
 rwvtol/Helicopter-Hover-v0:
-  # ppo.yml's helicopter recipe is the defaults (the precise one degraded two of three seeds there)
+  # ppo.yml's helicopter recipe when these were trained: the defaults (the precise one degraded two of three seeds
+  # there; ppo.yml now adds the precision kernel and attitude weight 1.0, not tried with randomisation)
   n_timesteps: 3000000
   frame_stack: 8
   select_best: {episodes: 16}

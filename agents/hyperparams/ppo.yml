@@ -64,17 +64,27 @@ rwvtol/Hexacopter-Hover-v1:
   n_timesteps: 3500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.86, final_learning_rate: 0.0001}
 rwvtol/Helicopter-Hover-v0:
-  # The defaults, 3M steps, and the best snapshot on held-out episodes. The hexacopter's precise recipe (gSDE,
-  # log_std -3, curriculum, precision kernel, attitude 1.0) was tried on seeds 0-2: seed 0 2.1 cm (50 % strict),
+  # The defaults with the hexacopter's reward, 3M steps, and the best snapshot on held-out episodes. The
+  # hexacopter's full precise recipe (gSDE, log_std -3, curriculum, precision kernel, attitude 1.0) was tried on
+  # seeds 0-2: seed 0 2.1 cm (50 % strict),
   # but seeds 1 and 2 degraded once the curriculum reached the full initial states (seed 2: 14 cm at 0.6M steps,
   # 80-90 cm from 1.5M on), so their best snapshots were early and imprecise (5.7 and 10.6 cm). The
   # position-error integral in the observation (integral_observation, which fixed Helicopter-Track's offsets) was
   # tried on seeds 0-3 (20 evaluation episodes each, seeds 10000..; 10-14 minutes a run with four sharing):
-  # strict success 60 / 0 / 0 / 15 % and median final error 1.8 / 5.4 / 3.5 / 3.7 cm against this recipe's
+  # strict success 60 / 0 / 0 / 15 % and median final error 1.8 / 5.4 / 3.5 / 3.7 cm against the defaults'
   # 10 / 70 / 100 / 0 % and 6.1 / 1.9 / 1.0 / 4.0 cm: two seeds better, two worse; not kept.
+  # This recipe adds only the hexacopter's reward (precision kernel, attitude weight 1.0; not its gSDE, noise or
+  # curriculum). The kernel alone (seeds 0-2) brought the position in (1.5 / 1.7 / 3.5 cm) but left two seeds
+  # holding a steady yaw offset (0.041 / -0.033 rad; roll, pitch and the cyclic at trim): hover is the same at
+  # any yaw, so only the attitude term of the reward asks for it. With both, seeds 0-4 on their 20 evaluation
+  # episodes: success 100 % each, strict 35 / 100 / 100 / 0 / 90 % (the defaults: 10 / 70 / 100 / 0 / 0 %),
+  # median final error 2.8 / 1.1 / 0.5 / 2.7 / 1.4 cm (6.1 / 1.9 / 1.0 / 4.0 / 1.5) and 0.001-0.004 rad (up to
+  # 0.037), no crash (10 / 5 / 0 / 0 / 0 %); 5-6 minutes a run with two sharing the cores.
   n_timesteps: 3000000
   select_best: {episodes: 16}
   eval_freq: 100000
+  env_kwargs:
+    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
 # The hexacopter's precise recipe on the tilted-pose TiltQuad hover (issue 13).
 rwvtol/TiltQuad-Hover-v0:
   # Holding a random tilted pose. Before the precise recipe (defaults, 3M steps) the agent froze its tilts

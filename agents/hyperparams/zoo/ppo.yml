@@ -17,6 +17,7 @@ rwvtol/Helicopter-Hover-v0:
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.5, activation_fn=nn.Tanh)
+  env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/Helicopter-Track-v0:
   n_envs: 32
   n_timesteps: 5000000

@@ -1,6 +1,10 @@
 algo: ppo
 env_id: rwvtol/Helicopter-Hover-v0
-env_kwargs: {}
+env_kwargs:
+  reward_weights:
+    precision: 0.5
+    precision_scale: 10.0
+    attitude: 1.0
 seed: 0
 n_envs: 32
 timesteps: 3000000
