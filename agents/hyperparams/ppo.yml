@@ -101,8 +101,8 @@ rwvtol/TiltQuad-Hover-v0:
   # pose (scale 0.1) at a held learning rate of 1e-4; four of five seeds ship a snapshot from the phase (seed 0
   # from 4.2M), 13-17 minutes a run here with two sharing the cores. On 100 fresh episodes a seed (60000..60099)
   # against the 4M recipe's agents: success 82-97 % (86-95 %), strict 5-35 % (1-4 %), median final error 2.0-5.1
-  # cm (4.4-5.2) and 0.015-0.022 rad (0.024-0.043), but crashes in 1-9 % of episodes (0-1 %), all in the first
-  # 1.3-4.5 s. Within each run the phase bought the precision (its 4.0M checkpoint on the same episodes: 2.4-7.3
+  # cm (4.4-5.2) and 0.015-0.022 rad (0.024-0.043), but crashes in 1-9 % of episodes (0-1 %; seed 3's nine all
+  # in the first 1.4-4.5 s). Within each run the phase bought the precision (its 4.0M checkpoint on the same episodes: 2.4-7.3
   # cm, strict 1-21 %) and not the crashes (1-12 % at 4.0M already: these runs crash more than the 4M recipe's
   # selected snapshots did).
   # Tried and not kept: the attitude-error integral in the observation as well (seeds 1 and 3, 4M steps): 70 /
