@@ -79,7 +79,14 @@ rwvtol/Helicopter-Hover-v0:
   # any yaw, so only the attitude term of the reward asks for it. With both, seeds 0-4 on their 20 evaluation
   # episodes: success 100 % each, strict 35 / 100 / 100 / 0 / 90 % (the defaults: 10 / 70 / 100 / 0 / 0 %),
   # median final error 2.8 / 1.1 / 0.5 / 2.7 / 1.4 cm (6.1 / 1.9 / 1.0 / 4.0 / 1.5) and 0.001-0.004 rad (up to
-  # 0.037), no crash (10 / 5 / 0 / 0 / 0 %); 5-6 minutes a run with two sharing the cores.
+  # 0.037), no crash (10 / 5 / 0 / 0 / 0 %); 5-6 minutes a run with two sharing the cores. Tried on the two
+  # imprecise seeds, 0 and 3, and not kept: the hexacopter's precision phase (3.5M steps, from 3.01M at scale 0.1
+  # and 1e-4): held-out errors 3.2-5.9 and 4.0-7.1 cm in the phase, against 2.6 and 2.7 cm for the snapshots
+  # chosen before it (select_best shipped the same 2.0M and 2.7M ones). With the position-error integral in the
+  # observation as well: 4.5 and 17.5 cm (strict 10 and 0 %, success 90 and 20 %) on the evaluation episodes.
+  # A narrower kernel (precision_scale 30, all five seeds): strict 40 / 100 / 60 / 65 / 40 %, 2.7 / 0.7 / 1.8 /
+  # 1.9 / 2.2 cm, more even across seeds (no seed at 0 %) but no better on the whole (mean strict 61 % against
+  # 65 %; seed 2 from 0.5 to 1.8 cm); not kept.
   n_timesteps: 3000000
   select_best: {episodes: 16}
   eval_freq: 100000
