@@ -46,7 +46,7 @@ rwvtol/Hexacopter-Hover-v1: &dr_precise_hover
 rwvtol/TiltQuad-Hover-v0:
   # The shipped agent (one seed, this entry) hovers in 10 % of the benchmark's episodes. ppo.yml's newer
   # TiltQuad-Hover recipe on these ranges (the position-error integral in the observation, 4.5M steps with the
-  # precision phase; seed 0, 2026-12-20) did not learn either: held-out error 0.6-1.3 m from 2.7M steps on, and
+  # precision phase; seed 0, 2026-12-20) did not learn either: held-out error 0.6-1.7 m from 2.7M steps on, and
   # on the 20 evaluation episodes 0 % success, 0.49 m, 20 % crashes.
   <<: *dr_precise_hover
   n_timesteps: 4000000
