@@ -79,7 +79,7 @@ rwvtol/Helicopter-Hover-v0:
   # any yaw, so only the attitude term of the reward asks for it. With both, seeds 0-4 on their 20 evaluation
   # episodes: success 100 % each, strict 35 / 100 / 100 / 0 / 90 % (the defaults: 10 / 70 / 100 / 0 / 0 %),
   # median final error 2.8 / 1.1 / 0.5 / 2.7 / 1.4 cm (6.1 / 1.9 / 1.0 / 4.0 / 1.5) and 0.001-0.004 rad (up to
-  # 0.037), no crash (10 / 5 / 0 / 0 / 0 %); 5-6 minutes a run with two sharing the cores. Tried on the two
+  # 0.037), no crash (10 / 5 / 0 / 0 / 0 %); about 5 minutes a run with two sharing the cores. Tried on the two
   # imprecise seeds, 0 and 3, and not kept: the hexacopter's precision phase (3.5M steps, from 3.01M at scale 0.1
   # and 1e-4): held-out errors 3.2-5.9 and 4.0-7.1 cm in the phase, against 2.6 and 2.7 cm for the snapshots
   # chosen before it (select_best shipped the same 2.0M and 2.7M ones). With the position-error integral in the
@@ -105,9 +105,9 @@ rwvtol/TiltQuad-Hover-v0:
   # precision phase does (scale 0.1, learning rate 1e-4) took them from 5.9 / 6.5 cm and 0.057 / 0.052 rad to
   # 2.0 / 2.8 cm and 0.019 / 0.029 rad on 16 held-out episodes (seeds 20000..; strict success 0 % to 31 / 19 %).
   # This recipe makes that phase part of the run: 4.5M steps (was 4M), the last 11 % (from 4.0M) starting near the
-  # pose (scale 0.1) at a held learning rate of 1e-4; four of five seeds ship a snapshot from the phase (seed 0
-  # from 4.2M), 13-17 minutes a run here with two sharing the cores. On 100 fresh episodes a seed (60000..60099)
-  # against the 4M recipe's agents: success 82-97 % (86-95 %), strict 5-35 % (1-4 %), median final error 2.0-5.1
+  # pose (scale 0.1) at a held learning rate of 1e-4; every seed ships a snapshot from the phase (seed 0 from
+  # 4.2M, the others their last), 12-17 minutes a run here with two sharing the cores. On 100 fresh episodes a
+  # seed (60000..60099) against the 4M recipe's agents: success 82-97 % (86-95 %), strict 5-35 % (1-4 %), median final error 2.0-5.1
   # cm (4.4-5.2) and 0.015-0.022 rad (0.024-0.043), but crashes in 1-9 % of episodes (0-1 %; seed 3's nine all
   # in the first 1.4-4.5 s). Within each run the phase bought the precision (its 4.0M checkpoint on the same episodes: 2.4-7.3
   # cm, strict 1-21 %) and not the crashes (1-12 % at 4.0M already: these runs crash more than the 4M recipe's
