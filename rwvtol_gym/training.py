@@ -66,7 +66,6 @@ import numpy as np
 import yaml
 
 import rwvtol_gym  # noqa: F401  (registers the ids)
-from rwvtol_gym.envs.core import MAX_INITIAL_STATE_SCALE
 from rwvtol_gym.history import HistoryState, stack_observations
 
 # SB3's PPO, SAC and TD3, and SB3-contrib's TQC (SAC with a distributional critic that drops the top quantiles:
@@ -169,13 +168,10 @@ class Curriculum:
     """Initial-state curriculum: the random initial state's half-widths grow from ``start`` to the task's own.
 
     The scale (:attr:`rwvtol_gym.envs.core.RotorcraftSim.initial_state_scale`) is ``start`` at step 0 and
-    rises linearly to ``peak`` (default 1) at ``until`` × the run's timesteps, then stays there. An untrained
-    policy first meets small offsets from the setpoint it can learn to hold, instead of crashing for the first
-    half-million steps from the full distribution. It is a function of the step count, so a resumed run
-    continues it; the evaluation env always runs the full distribution. YAML: ``curriculum: {start: 0.1,
-    until: 0.5}``. A ``peak`` above 1 trains on initial states wider than the task's, so that the corners of
-    its distribution, where a policy trained on it is rarely tested by its own rollouts, lie inside the
-    training distribution (``peak: 1.3``: offsets up to 1.3 times the task's half-widths).
+    rises linearly to 1 at ``until`` × the run's timesteps, then stays at 1. An untrained policy first meets
+    small offsets from the setpoint it can learn to hold, instead of crashing for the first half-million
+    steps from the full distribution. It is a function of the step count, so a resumed run continues it; the
+    evaluation env always runs the full distribution. YAML: ``curriculum: {start: 0.1, until: 0.5}``.
 
     With ``final`` and ``final_from`` the scale drops to ``final`` from ``final_from`` × the timesteps on: a
     precision phase, optionally at a constant ``final_learning_rate`` (instead of the run's schedule, which has
@@ -187,11 +183,10 @@ class Curriculum:
 
     Attributes:
         start: Scale at the first step, in [0, 1].
-        until: Fraction of the run's timesteps at which the scale reaches ``peak``, in (0, 1].
+        until: Fraction of the run's timesteps at which the scale reaches 1, in (0, 1].
         final: Scale of the precision phase, in [0, 1] (``None``: no precision phase).
         final_from: Fraction of the run's timesteps at which the precision phase begins, in (``until``, 1).
         final_learning_rate: Constant learning rate of the precision phase, > 0 (``None``: the run's schedule).
-        peak: Scale from ``until`` on (before a precision phase), in [1, 2] (``None``: 1, the task's own).
     """
 
     start: float
@@ -199,7 +194,6 @@ class Curriculum:
     final: float | None = None
     final_from: float | None = None
     final_learning_rate: float | None = None
-    peak: float | None = None
 
     def __post_init__(self) -> None:
         if (self.final is None) != (self.final_from is None):
@@ -210,8 +204,6 @@ class Curriculum:
             _check_in("final_learning_rate", self.final_learning_rate, "(", 0.0, math.inf, ")")
         _check_in("start", self.start, "[", 0.0, 1.0, "]")
         _check_in("until", self.until, "(", 0.0, 1.0, "]")
-        if self.peak is not None:
-            _check_in("peak", self.peak, "[", 1.0, MAX_INITIAL_STATE_SCALE, "]")
         if self.final is not None:
             _check_in("final", self.final, "[", 0.0, 1.0, "]")
             _check_in("final_from", self.final_from, "(", self.until, 1.0, ")")
@@ -232,8 +224,8 @@ class Curriculum:
         fields = {f.name for f in dataclasses.fields(cls)}
         if not isinstance(raw, dict) or not {"start", "until"} <= set(raw) <= fields:
             raise ValueError(
-                "curriculum must be a mapping with keys 'start' and 'until' (optionally 'peak'; for a precision "
-                f"phase 'final', 'final_from', optionally 'final_learning_rate'), got {raw!r}"
+                "curriculum must be a mapping with keys 'start' and 'until' (and for a precision phase 'final', "
+                f"'final_from', optionally 'final_learning_rate'), got {raw!r}"
             )
         return cls(**raw)
 
@@ -246,8 +238,7 @@ class Curriculum:
         if self.in_final_phase(step, timesteps):
             return self.final
         progress = min(1.0, step / max(1.0, self.until * timesteps))
-        peak = 1.0 if self.peak is None else self.peak
-        return self.start + (peak - self.start) * progress
+        return self.start + (1.0 - self.start) * progress
 
     def apply(self, model: Any, step: int, timesteps: int) -> float:
         """Set the precision phase's learning rate on ``model`` where due; return the scale at ``step``."""

@@ -57,14 +57,15 @@ class InitialStateCurriculum(BaseCallback):
 
     Args:
         start: Initial-state scale at the first step, in [0, 1].
-        until: Fraction of the run's timesteps at which the scale reaches ``peak``, in (0, 1].
-        **options: The curriculum's optional keys: ``peak`` (the scale from ``until`` on, in [1, 2]) and the
-            precision phase's ``final``, ``final_from`` and ``final_learning_rate``.
+        until: Fraction of the run's timesteps at which the scale reaches 1, in (0, 1].
+        final: Scale of the precision phase, in [0, 1] (``None``: none).
+        final_from: Fraction of the run's timesteps at which the precision phase begins.
+        final_learning_rate: Constant learning rate of the precision phase (``None``: the run's schedule).
     """
 
-    def __init__(self, start: float, until: float, **options: float) -> None:
+    def __init__(self, start: float, until: float, **precision_phase: float) -> None:
         super().__init__()
-        self.curriculum = Curriculum(start=start, until=until, **options)
+        self.curriculum = Curriculum(start=start, until=until, **precision_phase)
 
     def _on_training_start(self) -> None:
         self._on_rollout_start()

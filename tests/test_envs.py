@@ -453,12 +453,10 @@ def test_initial_state_scale_scales_the_random_offsets(env_id):
 
     nominal = np.asarray(gym.make(env_id).unwrapped.task.nominal.position)
     full, half, none = initial_position(1.0), initial_position(0.5), initial_position(0.0)
-    wide = initial_position(1.5)  # beyond the task's ranges: a training margin (curriculum ``peak``)
     default = gym.make(env_id)
     default.reset(seed=3)
     np.testing.assert_array_equal(full, default.unwrapped.state[:3])  # 1 is the task's own draw, bit for bit
     np.testing.assert_allclose(half - nominal, 0.5 * (full - nominal), rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(wide - nominal, 1.5 * (full - nominal), rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(none, nominal, atol=1e-15)
 
 
@@ -500,10 +498,10 @@ def test_reset_rows_needs_one_generator_per_row():
     np.testing.assert_array_equal(envs.unwrapped.sim.state, before)
 
 
-@pytest.mark.parametrize("value", [-0.1, 2.5, "0.5", True, np.nan])
-def test_initial_state_scale_outside_its_range_raises(value):
+@pytest.mark.parametrize("value", [-0.1, 1.5, "0.5", True, np.nan])
+def test_initial_state_scale_outside_the_unit_interval_raises(value):
     envs = gym.make_vec("rwvtol/TiltQuad-Hover-v0", num_envs=2, vectorization_mode="vector_entry_point")
-    with pytest.raises(ValueError, match=r"initial_state_scale must be (a real number )?in \[0, 2\]"):
+    with pytest.raises(ValueError, match="initial_state_scale"):
         envs.unwrapped.initial_state_scale = value
     assert envs.unwrapped.initial_state_scale == 1.0
 

@@ -161,23 +161,6 @@ def test_curriculum_schedule_and_bad_entries():
             Curriculum.from_hyperparams(raw)
 
 
-def test_curriculum_peak_widens_the_initial_states_beyond_the_task_until_the_precision_phase():
-    from rwvtol_gym.training import Curriculum
-
-    raw = {"start": 0.1, "until": 0.25, "peak": 1.3, "final": 0.1, "final_from": 0.9}
-    c = Curriculum.from_hyperparams(raw)
-    assert c.scale(0, 1000) == pytest.approx(0.1)
-    assert c.scale(125, 1000) == pytest.approx(0.7)  # halfway from 0.1 to 1.3
-    assert c.scale(250, 1000) == c.scale(899, 1000) == pytest.approx(1.3)
-    assert c.scale(900, 1000) == pytest.approx(0.1)
-    assert c.record() == raw
-    # without it the schedule and the record are those of every shipped run (peak 1, no key)
-    assert Curriculum.from_hyperparams({"start": 0.1, "until": 0.25}).record() == {"start": 0.1, "until": 0.25}
-    for peak in (0.9, 2.5, "wide", True):
-        with pytest.raises(ValueError, match="curriculum.peak"):
-            Curriculum.from_hyperparams({"start": 0.1, "until": 0.25, "peak": peak})
-
-
 def test_curriculum_precision_phase_drops_the_scale_for_the_last_part_of_the_run():
     from rwvtol_gym.training import Curriculum
 
@@ -208,8 +191,7 @@ def test_curriculum_and_gsde_run_and_log_precision(tmp_path):
     hp = {
         "n_envs": 4, "n_steps": 64, "batch_size": 128, "n_epochs": 1, "eval_freq": 512, "checkpoint_freq": 512,
         "use_sde": True, "sde_sample_freq": 4,
-        "curriculum": {"start": 0.2, "until": 0.25, "peak": 1.2, "final": 0.3, "final_from": 0.45,
-                       "final_learning_rate": 0.001},
+        "curriculum": {"start": 0.2, "until": 0.25, "final": 0.3, "final_from": 0.45, "final_learning_rate": 0.001},
         "policy_kwargs": {"net_arch": [16, 16], "log_std_init": -3.0},
         "env_kwargs": {"reward_weights": {"precision": 0.5}},
     }  # fmt: skip
@@ -222,10 +204,10 @@ def test_curriculum_and_gsde_run_and_log_precision(tmp_path):
 
     rows = list(csv.DictReader((out / "progress.csv").open()))
     scales = [float(row["train/initial_state_scale"]) for row in rows if row.get("train/initial_state_scale")]
-    # rollouts start at steps 0, 256, 512, 768 of 1024: the scale rises from 0.2 to its peak of 1.2 at a quarter
-    # of the run; the precision phase from 45 % of it starts the last two rollouts' episodes at 0.3 and trains at
-    # its own rate (a row logs the update after the rollout before it; the last update is not logged)
-    assert scales == pytest.approx([0.2, 1.2, 0.3, 0.3])
+    # rollouts start at steps 0, 256, 512, 768 of 1024: the scale rises from 0.2 to 1 at a quarter of the run;
+    # the precision phase from 45 % of it starts the last two rollouts' episodes at 0.3 and trains at its own
+    # rate (a row logs the update after the rollout before it; the last update is not logged)
+    assert scales == pytest.approx([0.2, 1.0, 0.3, 0.3])
     rates = [float(row["train/learning_rate"]) for row in rows if row.get("train/learning_rate")]
     assert rates == pytest.approx([3e-4, 3e-4, 1e-3])
     assert any(row.get("eval/strict_success") not in (None, "") for row in rows)

@@ -33,8 +33,6 @@ from rwvtol_gym.vehicles.tiltquad import _control_row as _tiltquad_control_row
 
 #: Bound of each axis of the optional position-error integral (m·s): anti-wind-up, and the Box's half-width.
 INTEGRAL_LIMIT = 2.0
-#: Largest factor on the initial state's half-widths: training may draw from up to twice the task's ranges.
-MAX_INITIAL_STATE_SCALE = 2.0
 # Termination reasons, in the order they are checked; ``info["termination_reason"]`` holds the name.
 TERMINATION_REASONS = ("non_finite_state", "out_of_bounds", "tilt_limit", "divergent_speed", "divergent_rates")
 
@@ -490,22 +488,20 @@ class RotorcraftSim:
 
     @property
     def initial_state_scale(self) -> float:
-        """Factor in [0, 2] on the half-widths of the random initial state (1: the task's distribution).
+        """Factor in [0, 1] on the half-widths of the random initial state (1: the task's distribution).
 
         A training curriculum starts small, so an untrained policy first meets states it can learn to hold,
-        and widens to 1 (see ``curriculum`` in :mod:`rwvtol_gym.training`), or beyond it, so that the corners of
-        the task's distribution lie inside what the policy trained on. At 1 the draws are the task's own, bit
-        for bit; evaluation always runs at 1.
+        and widens to 1 (see ``curriculum`` in :mod:`rwvtol_gym.training`). At 1 the draws are the task's own,
+        bit for bit; evaluation always runs at 1.
         """
         return self._initial_state_scale
 
     @initial_state_scale.setter
     def initial_state_scale(self, value: float) -> None:
-        allowed = f"[0, {MAX_INITIAL_STATE_SCALE:g}]"
         if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise ValueError(f"initial_state_scale must be a real number in {allowed}, got {value!r}")
-        if not 0.0 <= value <= MAX_INITIAL_STATE_SCALE:
-            raise ValueError(f"initial_state_scale must be in {allowed}, got {value}")
+            raise ValueError(f"initial_state_scale must be a real number in [0, 1], got {value!r}")
+        if not 0.0 <= value <= 1.0:
+            raise ValueError(f"initial_state_scale must be in [0, 1], got {value}")
         self._initial_state_scale = float(value)
 
     def reset_rows(self, rows: np.ndarray, rngs: list[np.random.Generator], options: dict | None) -> None:
