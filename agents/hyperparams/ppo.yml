@@ -111,7 +111,13 @@ rwvtol/TiltQuad-Hover-v0:
   # cm (4.4-5.2) and 0.015-0.022 rad (0.024-0.043), but crashes in 1-9 % of episodes (0-1 %; seed 3's nine all
   # in the first 1.4-4.5 s). Within each run the phase bought the precision (its 4.0M checkpoint on the same episodes: 2.4-7.3
   # cm, strict 1-21 %) and not the crashes (1-12 % at 4.0M already: these runs crash more than the 4M recipe's
-  # selected snapshots did).
+  # selected snapshots did). The crashes come from a few initial states: of those 100 episodes, one (reset seed
+  # 60092: 1.5 m off and moving away at 0.55 m/s) crashes on all five seeds and another on three; the 13 crashing
+  # episodes started 1.21 m from the pose on average, the others 0.95 m; the one traced (seed 4 on 60092) is
+  # violent from the first step (tilts swinging stop to stop, body rates up to 14 rad/s, tilt limit at 2.3 s). Training on
+  # initial states up to 1.3 times the task's (a curriculum rising to scale 1.3 instead of 1, prototype not
+  # kept; seeds 0 and 2) learned far slower: held-out 23 / 13 cm, 6 / 19 % success at 3.2M steps against these
+  # runs' 5 / 6 cm, 62 / 88 % at 3M; stopped there.
   # Tried and not kept: the attitude-error integral in the observation as well (seeds 1 and 3, 4M steps): 70 /
   # 85 % success, 7.2 / 5.4 cm, 0.029 / 0.015 rad on the 20 evaluation episodes against the 4M recipe's 95 / 85 %,
   # 3.3 / 5.4 cm, 0.037 / 0.026 rad (attitude closer, position farther); tanh(e / 5 cm) and tanh(e_R / 0.05 rad)
