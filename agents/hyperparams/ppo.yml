@@ -64,7 +64,7 @@ rwvtol/Hexacopter-Hover-v1:
   n_timesteps: 3500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.86, final_learning_rate: 0.0001}
 rwvtol/Helicopter-Hover-v0:
-  # The defaults with the hexacopter's reward, 3M steps, and the best snapshot on held-out episodes. The
+  # The defaults with the hexacopter's reward, 5M steps at a decaying rate, and the best snapshot on held-out episodes. The
   # hexacopter's full precise recipe (gSDE, log_std -3, curriculum, precision kernel, attitude 1.0) was tried on
   # seeds 0-2: seed 0 2.1 cm (50 % strict),
   # but seeds 1 and 2 degraded once the curriculum reached the full initial states (seed 2: 14 cm at 0.6M steps,
@@ -74,20 +74,27 @@ rwvtol/Helicopter-Hover-v0:
   # strict success 60 / 0 / 0 / 15 % and median final error 1.8 / 5.4 / 3.5 / 3.7 cm against the defaults'
   # 10 / 70 / 100 / 0 % and 6.1 / 1.9 / 1.0 / 4.0 cm: two seeds better, two worse; not kept.
   # This recipe adds only the hexacopter's reward (precision kernel, attitude weight 1.0; not its gSDE, noise or
-  # curriculum). The kernel alone (seeds 0-2) brought the position in (1.5 / 1.7 / 3.5 cm) but left two seeds
-  # holding a steady yaw offset (0.041 / -0.033 rad; roll, pitch and the cyclic at trim): hover is the same at
-  # any yaw, so only the attitude term of the reward asks for it. With both, seeds 0-4 on their 20 evaluation
-  # episodes: success 100 % each, strict 35 / 100 / 100 / 0 / 90 % (the defaults: 10 / 70 / 100 / 0 / 0 %),
-  # median final error 2.8 / 1.1 / 0.5 / 2.7 / 1.4 cm (6.1 / 1.9 / 1.0 / 4.0 / 1.5) and 0.001-0.004 rad (up to
-  # 0.037), no crash (10 / 5 / 0 / 0 / 0 %); about 5 minutes a run with two sharing the cores. Tried on the two
-  # imprecise seeds, 0 and 3, and not kept: the hexacopter's precision phase (3.5M steps, from 3.01M at scale 0.1
-  # and 1e-4): held-out errors 3.2-5.9 and 4.0-7.1 cm in the phase, against 2.6 and 2.7 cm for the snapshots
-  # chosen before it (select_best shipped the same 2.0M and 2.7M ones). With the position-error integral in the
-  # observation as well: 4.5 and 17.5 cm (strict 10 and 0 %, success 90 and 20 %) on the evaluation episodes.
-  # A narrower kernel (precision_scale 30, all five seeds): strict 40 / 100 / 60 / 65 / 40 %, 2.7 / 0.7 / 1.8 /
-  # 1.9 / 2.2 cm, more even across seeds (no seed at 0 %) but no better on the whole (mean strict 61 % against
-  # 65 %; seed 2 from 0.5 to 1.8 cm); not kept.
-  n_timesteps: 3000000
+  # curriculum), and runs 5M steps with the learning rate decaying linearly from 3e-4 to 0. The kernel alone
+  # (seeds 0-2, 3M steps) brought the position in (1.5 / 1.7 / 3.5 cm) but left two seeds holding a steady yaw
+  # offset (0.041 / -0.033 rad; roll, pitch and the cyclic at trim): hover is the same at any yaw, so only the
+  # attitude term of the reward asks for it. With both over 3M steps at a constant 3e-4 (the recipe of
+  # 2026-12-20), seeds 0-4 on their 20 evaluation episodes: success 100 % each, strict 35 / 100 / 100 / 0 / 90 %
+  # (the defaults: 10 / 70 / 100 / 0 / 0 %), median final error 2.8 / 1.1 / 0.5 / 2.7 / 1.4 cm (6.1 / 1.9 / 1.0 /
+  # 4.0 / 1.5), no crash (10 / 5 / 0 / 0 / 0 %). Seeds 0 and 3 stayed at 2.6-2.8 cm, their held-out error still
+  # falling at 3M steps (5-6 cm in the last evaluations, 2.6-2.7 at best). Over 5M steps with the decaying rate
+  # (this recipe): strict 100 / 80 / 100 / 100 / 90 %, 0.99 / 1.37 / 1.20 / 0.81 / 1.91 cm, RMS error 0.242 /
+  # 0.266 / 0.207 / 0.220 / 0.246 m (0.308 / 0.246 / 0.216 / 0.284 / 0.256), shipped snapshots from 2.6M-4.2M
+  # steps; seed 4's held-out error went from 1.9-5.6 cm at 1.9M-3M steps to 4.8-9.7 cm over the last 1.5M (its
+  # 2.8M snapshot ships). 8.5-12 minutes a run with two sharing the cores (the host's load varied).
+  # Tried on the 3M-step recipe's two imprecise seeds, 0 and 3, and not kept: the hexacopter's precision phase
+  # (3.5M steps, from 3.01M at scale 0.1 and 1e-4): held-out errors 3.2-5.9 and 4.0-7.1 cm in the phase, against
+  # 2.6 and 2.7 cm for the snapshots chosen before it (select_best shipped the same 2.0M and 2.7M ones). With the
+  # position-error integral in the observation as well: 4.5 and 17.5 cm (strict 10 and 0 %, success 90 and 20 %)
+  # on the evaluation episodes. A narrower kernel (precision_scale 30, all five seeds): strict 40 / 100 / 60 / 65
+  # / 40 %, 2.7 / 0.7 / 1.8 / 1.9 / 2.2 cm, more even across seeds (no seed at 0 %) but no better on the whole
+  # (mean strict 61 % against 65 %; seed 2 from 0.5 to 1.8 cm).
+  n_timesteps: 5000000
+  learning_rate: linear_0.0003
   select_best: {episodes: 16}
   eval_freq: 100000
   env_kwargs:

@@ -5,13 +5,13 @@
 #     --conf-file agents/hyperparams/zoo/ppo.yml
 rwvtol/Helicopter-Hover-v0:
   n_envs: 32
-  n_timesteps: 3000000
+  n_timesteps: 5000000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
   n_steps: 128
   batch_size: 1024
   n_epochs: 10
-  learning_rate: 0.0003
+  learning_rate: lin_0.0003
   gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2

@@ -7,7 +7,7 @@ env_kwargs:
     attitude: 1.0
 seed: 1
 n_envs: 32
-timesteps: 3000000
+timesteps: 5000000
 normalize:
   norm_obs: true
   norm_reward: true
@@ -19,7 +19,7 @@ hyperparams:
   n_steps: 128
   batch_size: 1024
   n_epochs: 10
-  learning_rate: 0.0003
+  learning_rate: linear_0.0003
   gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2
