@@ -61,6 +61,13 @@ rwvtol/Hexacopter-Hover-v1:
   # 2.5M) not at all (2.8 and 6.8 cm). Over five seeds with this recipe (20 evaluation episodes each): strict
   # success 95 / 100 / 95 / 95 / 45 %, median final error 1.3 / 1.7 / 1.7 / 1.0 / 2.2 cm, but only seed 0's shipped
   # snapshot comes from the phase, and its held-out error fell in the phase on one seed of five (see the README).
+  # Tried and not kept (2026-12-21, the helicopter's gain from a longer decaying schedule): 5M steps, the phase
+  # from 90 % (4.5M), all five seeds. On the 20 evaluation episodes strict 100 / 90 / 80 / 95 / 100 %, 1.6 / 1.3
+  # / 1.2 / 1.4 / 0.9 cm (seed 4 from 2.2 cm), but on 100 fresh episodes a seed (60000..60099) 0 / 34 / 8 / 11 /
+  # 6 % of them crashed (these agents: 4 / 3 / 0 / 0 / 1 %); seeds 1-4 shipped snapshots from 3.4M-3.8M steps,
+  # before the phase. In seed 1's run the held-out success fell from 16 of 16 (1.6M-2.4M steps, 4-9 cm, none
+  # strict) to 8-15 of 16 from 2.9M on, and select_best's grade (2 strict, 1 loose, 0 failed) ranked its 3.5M
+  # snapshot (13 strict, 3 failed) above the safe, less precise ones.
   n_timesteps: 3500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.86, final_learning_rate: 0.0001}
 rwvtol/Helicopter-Hover-v0:
