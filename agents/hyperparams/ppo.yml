@@ -126,7 +126,7 @@ rwvtol/TiltQuad-Hover-v0:
   # in the first 1.4-4.5 s). Within each run the phase bought the precision (its 4.0M checkpoint on the same episodes: 2.4-7.3
   # cm, strict 1-21 %) and not the crashes (1-12 % at 4.0M already: these runs crash more than the 4M recipe's
   # selected snapshots did). The crashes come from a few initial states: of those 100 episodes, one (reset seed
-  # 60092: 1.5 m off and moving away at 0.55 m/s) crashes on all five seeds and another on three; the 13 crashing
+  # 60092: 1.5 m off, moving away horizontally at 0.55 m/s) crashes on all five seeds and another on three; the 13 crashing
   # episodes started 1.21 m from the pose on average, the others 0.95 m; the one traced (seed 4 on 60092) is
   # violent from the first step (tilts swinging stop to stop, body rates up to 14 rad/s, tilt limit at 2.3 s). Training on
   # initial states up to 1.3 times the task's (a curriculum rising to scale 1.3 instead of 1, prototype not
