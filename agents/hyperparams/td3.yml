@@ -67,6 +67,9 @@ rwvtol/Helicopter-Hover-v0:
   # Tried at 300k steps on seed 3 (0 % success at 300k with these settings), not kept: 16 gradient steps per
   # batched step (UTD 1): 0 % success, 17.9 cm, 5 % crashes, about 39 minutes
   # (42 on its clock, which includes a 3.5-minute pause); 5-step returns: 0 %, 17 cm, 15 % crashes.
+  # The learning rate decaying linearly from 1e-3 (what took PPO's helicopter within 2 cm), 300k steps, seeds 3
+  # and 4 (0 % each at 300k with these settings), about 19 minutes a run with two sharing: seed 3 0 %, 39 cm, 25 %
+  # crashes; seed 4 95 %, 2.3 cm / 0.031 rad, 5 % crashes (strict 0 %). One seed of two; not kept.
   n_timesteps: 600000
   curriculum: {start: 0.1, until: 0.25}
   gradient_steps: 8
