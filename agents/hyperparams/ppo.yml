@@ -87,8 +87,9 @@ rwvtol/Helicopter-Hover-v0:
   # attitude term of the reward asks for it. With both over 3M steps at a constant 3e-4 (the recipe of
   # 2026-12-20), seeds 0-4 on their 20 evaluation episodes: success 100 % each, strict 35 / 100 / 100 / 0 / 90 %
   # (the defaults: 10 / 70 / 100 / 0 / 0 %), median final error 2.8 / 1.1 / 0.5 / 2.7 / 1.4 cm (6.1 / 1.9 / 1.0 /
-  # 4.0 / 1.5), no crash (10 / 5 / 0 / 0 / 0 %). Seeds 0 and 3 stayed at 2.6-2.8 cm, their held-out error still
-  # falling at 3M steps (5-6 cm in the last evaluations, 2.6-2.7 at best). Over 5M steps with the decaying rate
+  # 4.0 / 1.5), no crash (10 / 5 / 0 / 0 / 0 %). Seeds 0 and 3 stayed at 2.6-2.8 cm, their runs unsettled at 3M
+  # steps (held-out errors 4.6-6.5 cm in the last three evaluations, 2.6-2.7 at best; the policy std still
+  # shrinking, 0.063 / 0.072 near the end). Over 5M steps with the decaying rate
   # (this recipe): strict 100 / 80 / 100 / 100 / 90 %, 0.99 / 1.37 / 1.20 / 0.81 / 1.91 cm, RMS error 0.242 /
   # 0.266 / 0.207 / 0.220 / 0.246 m (0.308 / 0.246 / 0.216 / 0.284 / 0.256), shipped snapshots from 2.6M-4.2M
   # steps; seed 4's held-out error went from 1.9-5.6 cm at 1.9M-3M steps to 4.8-9.7 cm over the last 1.5M (its
