@@ -590,6 +590,61 @@ def test_integral_observation_is_clipped_and_vector_rows_equal_single_envs():
     np.testing.assert_array_equal(obs[:, -3], np.float32(INTEGRAL_LIMIT))
 
 
+def test_position_error_limit_saturates_the_observed_error_and_nothing_else():
+    limit = 0.3
+    env = gym.make("rwvtol/TiltQuad-Hover-v0", position_error_limit=limit, integral_observation=True)
+    plain = gym.make("rwvtol/TiltQuad-Hover-v0", integral_observation=True)
+    layout = env.unwrapped.observation_layout
+    pos, block = layout["position_error"], layout["position_error_integral"]
+    assert env.observation_space == plain.observation_space
+    obs, _ = env.reset(seed=4)
+    raw, _ = plain.reset(seed=4)
+    assert np.linalg.norm(raw[pos]) > 2 * limit  # this episode starts outside the limit
+    expected_integral = np.zeros(3)
+    action = env.unwrapped.sim.trim_action.astype(np.float32)
+    for _ in range(100):
+        obs, _, terminated, _, _ = env.step(action)
+        raw, *_ = plain.step(action)
+        error = raw[pos].astype(float)
+        distance = np.linalg.norm(error)
+        saturated = error * min(1.0, limit / distance)
+        np.testing.assert_allclose(obs[pos], saturated, rtol=1e-6, atol=1e-7)  # same direction, norm <= limit
+        assert np.linalg.norm(obs[pos]) <= limit * (1 + 1e-6)
+        mask = np.ones(obs.shape[0], dtype=bool)
+        mask[pos], mask[block] = False, False
+        np.testing.assert_array_equal(obs[mask], raw[mask])  # the other blocks are untouched
+        expected_integral = expected_integral + saturated * 0.01  # the integral integrates what is observed
+        np.testing.assert_allclose(obs[block], expected_integral, rtol=1e-5, atol=1e-6)
+        assert not terminated
+
+
+def test_position_error_limit_vector_rows_equal_single_envs():
+    n = 3
+    kwargs = {"max_episode_steps": 10, "position_error_limit": 0.4}
+    envs = gym.make_vec("rwvtol/Hexacopter-Hover-v1", num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    singles = [gym.make("rwvtol/Hexacopter-Hover-v1", **kwargs) for _ in range(n)]
+    obs, _ = envs.reset(seed=11)
+    for i, e in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], e.reset(seed=11 + i)[0])
+    rng = np.random.default_rng(1)
+    done_before = np.zeros(n, dtype=bool)
+    for _ in range(15):  # through a NEXT_STEP autoreset
+        actions = rng.uniform(-1, 1, size=(n, 6)).astype(np.float32)
+        obs, _, terminated, truncated, _ = envs.step(actions)
+        for i, e in enumerate(singles):
+            single = e.reset()[0] if done_before[i] else e.step(actions[i])[0]
+            np.testing.assert_array_equal(obs[i], single)
+        done_before = terminated | truncated
+    layout = envs.unwrapped.observation_layout
+    assert np.linalg.norm(obs[:, layout["position_error"]], axis=1).max() <= 0.4 * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("value", [0.0, -0.5, float("nan"), float("inf"), "0.5", True])
+def test_position_error_limit_out_of_range_raises(value):
+    with pytest.raises(ValueError, match="position_error_limit"):
+        gym.make("rwvtol/Hexacopter-Hover-v1", position_error_limit=value)
+
+
 @pytest.mark.parametrize("value", ["yes", 1, None])
 def test_integral_observation_must_be_a_bool(value):
     with pytest.raises(ValueError, match="integral_observation"):

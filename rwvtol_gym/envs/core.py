@@ -322,6 +322,10 @@ class RotorcraftSim:
             of the observed position error since reset, clipped to ±``INTEGRAL_LIMIT``. It is the learned
             analogue of a controller's integral action: a memoryless policy cannot remove a steady offset it
             cannot see accumulate. Off by default (the observation is then unchanged, bit for bit).
+        position_error_limit: Saturate the observed position error at this norm (m), keeping its direction,
+            as a cascade controller saturates its outer loop: from farther away the policy sees the error of a
+            vehicle this far off, in the same direction. The integral (above) integrates the saturated error.
+            ``None`` (the default) leaves the observation unchanged, bit for bit.
     """
 
     def __init__(
@@ -335,9 +339,16 @@ class RotorcraftSim:
         reward_weights: RewardWeights,
         disturbances: Disturbances | None = None,
         integral_observation: bool = False,
+        position_error_limit: float | None = None,
     ) -> None:
         if not isinstance(integral_observation, (bool, np.bool_)):
             raise ValueError(f"integral_observation must be True or False, got {integral_observation!r}")
+        if position_error_limit is not None and not (
+            _is_real(position_error_limit) and math.isfinite(position_error_limit) and position_error_limit > 0
+        ):
+            raise ValueError(
+                f"position_error_limit must be None or a finite number > 0 (m), got {position_error_limit!r}"
+            )
         if not (_is_real(control_hz) and math.isfinite(control_hz) and control_hz > 0):
             raise ValueError(f"control_hz must be a finite number > 0 (Hz), got {control_hz!r}")
         if not (_is_real(physics_hz) and math.isfinite(physics_hz) and physics_hz >= control_hz):
@@ -393,6 +404,7 @@ class RotorcraftSim:
         # The compiled pass writes the blocks above; the optional integral block follows them (see step).
         self._obs_high64 = np.concatenate(bounds).astype(np.float32).astype(np.float64)
         self.integral_observation = bool(integral_observation)
+        self.position_error_limit = None if position_error_limit is None else float(position_error_limit)
         if self.integral_observation:
             self.observation_layout["position_error_integral"] = slice(start, start + 3)
             bounds.append(np.full(3, INTEGRAL_LIMIT))
@@ -628,6 +640,7 @@ class RotorcraftSim:
             info["termination_reason"] = reason
         else:
             obs, out, reason, info = self._step_general(action, frozen)
+        obs = self._limit_position_error(obs)
         if self.integral_observation:
             # Integrate the position error the policy observes (noisy and delayed where the sensors are), as a
             # flight computer would, clipped against wind-up; rows whose step the caller discards keep theirs.
@@ -735,6 +748,16 @@ class RotorcraftSim:
                 obs = dist.obs_out.copy()
         return obs, out, reason, info
 
+    def _limit_position_error(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` with its position-error block saturated at ``position_error_limit`` (in place; as is without)."""
+        if self.position_error_limit is None:
+            return obs
+        block = self.observation_layout["position_error"]
+        norm = np.linalg.norm(obs[:, block].astype(np.float64), axis=1, keepdims=True)
+        scale = np.minimum(1.0, self.position_error_limit / np.maximum(norm, 1e-12))
+        obs[:, block] = obs[:, block] * scale.astype(np.float32)
+        return obs
+
     def _with_integral(self, obs: np.ndarray) -> np.ndarray:
         """``obs`` with the integral block appended, when the option is on."""
         if not self.integral_observation:
@@ -758,10 +781,12 @@ class RotorcraftSim:
         noisy, delayed observation recorded at the last reset or step of each row.
         """
         if ref is None and self.dist is not None and self.dist.corrupts_observations:
-            return self._with_integral(self.dist.obs_out.copy())
+            return self._with_integral(self._limit_position_error(self.dist.obs_out.copy()))
         return self._with_integral(
-            _observe_rows(
-                self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(ref), self._obs_high64
+            self._limit_position_error(
+                _observe_rows(
+                    self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(ref), self._obs_high64
+                )
             )
         )
 

@@ -114,6 +114,7 @@ class RotorcraftEnv(SimShell, gym.Env):
         render_mode: str | None = None,
         disturbances: Disturbances | dict | str | None = None,
         integral_observation: bool = False,
+        position_error_limit: float | None = None,
     ) -> None:
         if not isinstance(task, str) or task not in self.task_factories:
             raise ValueError(f"task must be one of {sorted(self.task_factories)}, got {task!r}")
@@ -133,6 +134,7 @@ class RotorcraftEnv(SimShell, gym.Env):
             resolve_weights(reward_weights),
             self.disturbances,
             integral_observation,
+            position_error_limit,
         )
         self.render_mode = render_mode
         self.control_dt = self.sim.control_dt
@@ -152,7 +154,8 @@ class RotorcraftEnv(SimShell, gym.Env):
         self._out = np.empty((9, 1))
         self._reason = np.empty(1, dtype=np.int64)
         # Whether a step can take the one-call path (fixed at construction), and the action shape it checks.
-        self._one_call = self.sim.fused and not self.sim.integral_observation
+        sim = self.sim
+        self._one_call = sim.fused and not sim.integral_observation and sim.position_error_limit is None
         self._action_shape = self.action_space.shape
 
     # --- public maps a controller uses ----------------------------------------------------------------------

@@ -42,7 +42,7 @@ class RotorcraftVectorEnv(SimShell, VectorEnv):
             returns the reset observation with zero reward) or ``AutoresetMode.SAME_STEP`` (reset at once;
             the final observation is in ``info["final_obs"]``, as SB3 expects).
         **kwargs: The single env's arguments (``task``, ``params``, ``control_hz``, ``physics_hz``,
-            ``reward_weights``, ``disturbances``, ``integral_observation``).
+            ``reward_weights``, ``disturbances``, ``integral_observation``, ``position_error_limit``).
     """
 
     def __init__(
@@ -59,6 +59,7 @@ class RotorcraftVectorEnv(SimShell, VectorEnv):
         render_mode: str | None = None,
         disturbances: Any = None,
         integral_observation: bool = False,
+        position_error_limit: float | None = None,
     ) -> None:
         try:
             mode = AutoresetMode(autoreset_mode)
@@ -89,6 +90,7 @@ class RotorcraftVectorEnv(SimShell, VectorEnv):
             resolve_weights(reward_weights),
             self.disturbances,
             integral_observation,
+            position_error_limit,
         )
         self.num_envs = int(num_envs)
         self.metadata = {"autoreset_mode": mode, "render_modes": []}
