@@ -410,6 +410,22 @@ def load_hyperparams(path: str | Path, env_id: str, algo: str) -> dict[str, Any]
     return hp
 
 
+def _actor_hidden_columns(names: Any, layout: dict[str, slice]) -> list[int]:
+    """The observation columns of the blocks ``names`` (a recipe's ``policy_kwargs.actor_hidden``).
+
+    Raises:
+        ValueError: For an entry that is not a block of the env's observation, naming the blocks there are.
+    """
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise ValueError(
+            f"policy_kwargs.actor_hidden must be a non-empty list of observation block names, got {names!r}"
+        )
+    unknown = [n for n in names if n not in layout]
+    if unknown:
+        raise ValueError(f"policy_kwargs.actor_hidden: no observation block {unknown}; the env has {sorted(layout)}")
+    return [i for n in names for i in range(layout[n].start, layout[n].stop)]
+
+
 def _policy_kwargs(raw: dict[str, Any] | None) -> dict[str, Any]:
     import torch
 
@@ -783,6 +799,17 @@ def train(cfg: TrainConfig) -> Path:
         )
     venv = _make_env(cfg, cfg.n_envs, cfg.seed)
     eval_env = _make_env(cfg, 8, cfg.seed + 1_000_000)
+    policy_kwargs = _policy_kwargs(hp.get("policy_kwargs"))
+    policy_class: Any = policy
+    if "actor_hidden" in policy_kwargs:
+        # An asymmetric actor-critic: the actor does not see the named observation blocks, the critic does.
+        if cfg.algo != "ppo" or policy != "MlpPolicy" or frame_stack > 1:
+            raise ValueError("policy_kwargs.actor_hidden needs algo ppo, policy MlpPolicy and frame_stack 1")
+        from rwvtol_gym.actor_critic import PrivilegedCriticPolicy
+
+        layout = venv.get_attr("observation_layout")[0]
+        policy_kwargs["actor_hidden"] = _actor_hidden_columns(policy_kwargs["actor_hidden"], layout)
+        policy_class = PrivilegedCriticPolicy
     if normalize:
         if resume_from is not None and resume_from[1] is not None:
             venv = VecNormalize.load(str(resume_from[1]), venv)
@@ -805,12 +832,12 @@ def train(cfg: TrainConfig) -> Path:
             n_act = venv.action_space.shape[0]
             kwargs["action_noise"] = NormalActionNoise(np.zeros(n_act), sigma * np.ones(n_act))
         model = Algo(
-            policy,
+            policy_class,
             venv,
             seed=cfg.seed,
             device="cpu",
             tensorboard_log=None,
-            policy_kwargs=_policy_kwargs(hp.get("policy_kwargs")),
+            policy_kwargs=policy_kwargs,
             **kwargs,
         )
     resumed_at = model.num_timesteps if resume_from is not None else None

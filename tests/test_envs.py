@@ -590,13 +590,14 @@ def test_integral_observation_is_clipped_and_vector_rows_equal_single_envs():
     np.testing.assert_array_equal(obs[:, -3], np.float32(INTEGRAL_LIMIT))
 
 
-def test_position_error_limit_saturates_the_observed_error_and_nothing_else():
+def test_position_error_limit_appends_the_saturated_error_and_integrates_it():
     limit = 0.3
     env = gym.make("rwvtol/TiltQuad-Hover-v0", position_error_limit=limit, integral_observation=True)
     plain = gym.make("rwvtol/TiltQuad-Hover-v0", integral_observation=True)
     layout = env.unwrapped.observation_layout
-    pos, block = layout["position_error"], layout["position_error_integral"]
-    assert env.observation_space == plain.observation_space
+    pos, block, sat = layout["position_error"], layout["position_error_integral"], layout["position_error_saturated"]
+    assert env.observation_space.shape == (plain.observation_space.shape[0] + 3,)
+    assert (sat.start, sat.stop) == (block.stop, env.observation_space.shape[0])  # after the integral, last
     obs, _ = env.reset(seed=4)
     raw, _ = plain.reset(seed=4)
     assert np.linalg.norm(raw[pos]) > 2 * limit  # this episode starts outside the limit
@@ -605,15 +606,14 @@ def test_position_error_limit_saturates_the_observed_error_and_nothing_else():
     for _ in range(100):
         obs, _, terminated, _, _ = env.step(action)
         raw, *_ = plain.step(action)
+        np.testing.assert_array_equal(obs[pos], raw[pos])  # the raw error stays, for a critic
         error = raw[pos].astype(float)
-        distance = np.linalg.norm(error)
-        saturated = error * min(1.0, limit / distance)
-        np.testing.assert_allclose(obs[pos], saturated, rtol=1e-6, atol=1e-7)  # same direction, norm <= limit
-        assert np.linalg.norm(obs[pos]) <= limit * (1 + 1e-6)
-        mask = np.ones(obs.shape[0], dtype=bool)
-        mask[pos], mask[block] = False, False
-        np.testing.assert_array_equal(obs[mask], raw[mask])  # the other blocks are untouched
-        expected_integral = expected_integral + saturated * 0.01  # the integral integrates what is observed
+        saturated = error * min(1.0, limit / np.linalg.norm(error))
+        np.testing.assert_allclose(obs[sat], saturated, rtol=1e-6, atol=1e-7)  # same direction, norm <= limit
+        assert np.linalg.norm(obs[sat]) <= limit * (1 + 1e-6)
+        assert env.observation_space.contains(obs)
+        np.testing.assert_array_equal(obs[: block.start], raw[: block.start])  # the other blocks are untouched
+        expected_integral = expected_integral + saturated * 0.01  # the integral integrates the saturated error
         np.testing.assert_allclose(obs[block], expected_integral, rtol=1e-5, atol=1e-6)
         assert not terminated
 
@@ -636,7 +636,7 @@ def test_position_error_limit_vector_rows_equal_single_envs():
             np.testing.assert_array_equal(obs[i], single)
         done_before = terminated | truncated
     layout = envs.unwrapped.observation_layout
-    assert np.linalg.norm(obs[:, layout["position_error"]], axis=1).max() <= 0.4 * (1 + 1e-6)
+    assert np.linalg.norm(obs[:, layout["position_error_saturated"]], axis=1).max() <= 0.4 * (1 + 1e-6)
 
 
 @pytest.mark.parametrize("value", [0.0, -0.5, float("nan"), float("inf"), "0.5", True])

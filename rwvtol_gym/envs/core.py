@@ -322,10 +322,11 @@ class RotorcraftSim:
             of the observed position error since reset, clipped to ±``INTEGRAL_LIMIT``. It is the learned
             analogue of a controller's integral action: a memoryless policy cannot remove a steady offset it
             cannot see accumulate. Off by default (the observation is then unchanged, bit for bit).
-        position_error_limit: Saturate the observed position error at this norm (m), keeping its direction,
-            as a cascade controller saturates its outer loop: from farther away the policy sees the error of a
-            vehicle this far off, in the same direction. The integral (above) integrates the saturated error.
-            ``None`` (the default) leaves the observation unchanged, bit for bit.
+        position_error_limit: Append ``position_error_saturated`` (3, m): the observed position error
+            saturated at this norm (m), its direction kept, as a cascade controller saturates its outer loop;
+            the integral (above) then integrates it. An actor that sees it instead of the raw error
+            (:class:`rwvtol_gym.actor_critic.PrivilegedCriticPolicy`) acts from farther away as it would this far
+            off, while its critic still sees the distance. ``None`` (the default) appends nothing.
     """
 
     def __init__(
@@ -401,13 +402,18 @@ class RotorcraftSim:
             self.observation_layout[name] = slice(start, start + size)
             bounds.append(np.full(size, bound))
             start += size
-        # The compiled pass writes the blocks above; the optional integral block follows them (see step).
+        # The compiled pass writes the blocks above; the optional integral and saturated-error blocks follow them
+        # (see step).
         self._obs_high64 = np.concatenate(bounds).astype(np.float32).astype(np.float64)
         self.integral_observation = bool(integral_observation)
         self.position_error_limit = None if position_error_limit is None else float(position_error_limit)
         if self.integral_observation:
             self.observation_layout["position_error_integral"] = slice(start, start + 3)
             bounds.append(np.full(3, INTEGRAL_LIMIT))
+            start += 3
+        if self.position_error_limit is not None:
+            self.observation_layout["position_error_saturated"] = slice(start, start + 3)
+            bounds.append(np.full(3, self.position_error_limit))
             start += 3
         self.obs_high = np.concatenate(bounds).astype(np.float32)
         self.obs_size = start
@@ -640,17 +646,16 @@ class RotorcraftSim:
             info["termination_reason"] = reason
         else:
             obs, out, reason, info = self._step_general(action, frozen)
-        obs = self._limit_position_error(obs)
         if self.integral_observation:
-            # Integrate the position error the policy observes (noisy and delayed where the sensors are), as a
-            # flight computer would, clipped against wind-up; rows whose step the caller discards keep theirs.
+            # Integrate the position error the policy observes (noisy and delayed where the sensors are;
+            # saturated where position_error_limit is set), as a flight computer would, clipped against wind-up;
+            # rows whose step the caller discards keep theirs.
             live_rows = slice(None) if frozen is None else ~np.asarray(frozen, dtype=bool)
-            observed = obs[live_rows, self.observation_layout["position_error"]]
+            observed = self._saturated_position_error(obs[live_rows])
             self.position_error_integral[live_rows] = np.clip(
                 self.position_error_integral[live_rows] + observed * self.control_dt, -INTEGRAL_LIMIT, INTEGRAL_LIMIT
             )
-            obs = self._with_integral(obs)
-        return obs, out[0], reason >= 0, info
+        return self._with_extra_blocks(obs), out[0], reason >= 0, info
 
     def advance(
         self, action: np.ndarray, out: np.ndarray | None = None, reason: np.ndarray | None = None
@@ -748,21 +753,24 @@ class RotorcraftSim:
                 obs = dist.obs_out.copy()
         return obs, out, reason, info
 
-    def _limit_position_error(self, obs: np.ndarray) -> np.ndarray:
-        """``obs`` with its position-error block saturated at ``position_error_limit`` (in place; as is without)."""
+    def _saturated_position_error(self, obs: np.ndarray) -> np.ndarray:
+        """The position-error block of ``obs`` (float32), saturated at ``position_error_limit`` where it is set."""
+        error = obs[:, self.observation_layout["position_error"]]
         if self.position_error_limit is None:
-            return obs
-        block = self.observation_layout["position_error"]
-        norm = np.linalg.norm(obs[:, block].astype(np.float64), axis=1, keepdims=True)
-        scale = np.minimum(1.0, self.position_error_limit / np.maximum(norm, 1e-12))
-        obs[:, block] = obs[:, block] * scale.astype(np.float32)
-        return obs
+            return error  # as observed, so that the integral's arithmetic is that of the runs before the option
+        norm = np.linalg.norm(error.astype(np.float64), axis=1, keepdims=True)
+        saturated = error * np.minimum(1.0, self.position_error_limit / np.maximum(norm, 1e-12))
+        limit = np.float32(self.position_error_limit)
+        return np.clip(saturated.astype(np.float32), -limit, limit)  # within the Box despite rounding
 
-    def _with_integral(self, obs: np.ndarray) -> np.ndarray:
-        """``obs`` with the integral block appended, when the option is on."""
-        if not self.integral_observation:
-            return obs
-        return np.concatenate([obs, self.position_error_integral.astype(np.float32)], axis=1)
+    def _with_extra_blocks(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` with the optional blocks appended: the integral, then the saturated position error."""
+        blocks = [obs]
+        if self.integral_observation:
+            blocks.append(self.position_error_integral.astype(np.float32))
+        if self.position_error_limit is not None:
+            blocks.append(self._saturated_position_error(obs))
+        return blocks[0] if len(blocks) == 1 else np.concatenate(blocks, axis=1)
 
     def _integrate_disturbed(self, inputs: np.ndarray, external: np.ndarray | None) -> None:
         """The RK4 sub-steps with an external wrench and, under randomisation, each row's own params.
@@ -781,12 +789,10 @@ class RotorcraftSim:
         noisy, delayed observation recorded at the last reset or step of each row.
         """
         if ref is None and self.dist is not None and self.dist.corrupts_observations:
-            return self._with_integral(self._limit_position_error(self.dist.obs_out.copy()))
-        return self._with_integral(
-            self._limit_position_error(
-                _observe_rows(
-                    self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(ref), self._obs_high64
-                )
+            return self._with_extra_blocks(self.dist.obs_out.copy())
+        return self._with_extra_blocks(
+            _observe_rows(
+                self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(ref), self._obs_high64
             )
         )
 

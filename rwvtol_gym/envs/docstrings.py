@@ -107,7 +107,7 @@ def arguments(spec: VehicleSpec, defaults: dict[str, Any]) -> str:
         ("render_mode", "str or None", "None", '"rgb_array" or "human"'),
         ("disturbances", "see Disturbances", "None (off)", "disturbance / mismatch options"),
         ("integral_observation", "bool", "False", "append ∫ position error dt (3, m·s) to the obs"),
-        ("position_error_limit", "float or None", "None", "saturate the observed position error at this norm (m)"),
+        ("position_error_limit", "float or None", "None", "append the position error saturated at this norm (3, m)"),
     ]
     return _table(("Parameter", "Type", "Default", "Description"), rows)
 
