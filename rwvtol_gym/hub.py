@@ -292,6 +292,8 @@ def model_card(run: Run, layout: str = "run") -> str:
 
 
 def _training_section(run: Run) -> list[str]:
+    from rwvtol_gym.training import policy_class_name
+
     cfg = run.config
     normalize = cfg.get("normalize")
     lines = [
@@ -300,7 +302,7 @@ def _training_section(run: Run) -> list[str]:
         "",
         "| setting | value |",
         "|---|---|",
-        f"| algorithm | {run.algo} (`{cfg.get('policy', 'MlpPolicy')}`) |",
+        f"| algorithm | {run.algo} (`{policy_class_name(cfg)}`) |",
         f"| training seed | {run.seed} |",
         f"| vehicles in the batch (`n_envs`) | {cfg.get('n_envs')} |",
         f"| budget / trained steps | {cfg.get('timesteps'):,} / {run.evaluation['timesteps']:,} |",

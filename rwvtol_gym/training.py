@@ -410,7 +410,15 @@ def load_hyperparams(path: str | Path, env_id: str, algo: str) -> dict[str, Any]
     return hp
 
 
-def _actor_hidden_columns(names: Any, layout: dict[str, slice]) -> list[int]:
+def policy_class_name(config: dict[str, Any]) -> str:
+    """The policy class a run's ``config.yml`` trained: ``PrivilegedCriticPolicy`` where its ``policy_kwargs``
+    hide blocks from the actor, else the recorded ``policy`` (the recipe's name, as the zoo writes it)."""
+    if "actor_hidden" in ((config.get("hyperparams") or {}).get("policy_kwargs") or {}):
+        return "PrivilegedCriticPolicy"
+    return str(config.get("policy", "MlpPolicy"))
+
+
+def actor_hidden_columns(names: Any, layout: dict[str, slice]) -> list[int]:
     """The observation columns of the blocks ``names`` (a recipe's ``policy_kwargs.actor_hidden``).
 
     Raises:
@@ -808,7 +816,7 @@ def train(cfg: TrainConfig) -> Path:
         from rwvtol_gym.actor_critic import PrivilegedCriticPolicy
 
         layout = venv.get_attr("observation_layout")[0]
-        policy_kwargs["actor_hidden"] = _actor_hidden_columns(policy_kwargs["actor_hidden"], layout)
+        policy_kwargs["actor_hidden"] = actor_hidden_columns(policy_kwargs["actor_hidden"], layout)
         policy_class = PrivilegedCriticPolicy
     if normalize:
         if resume_from is not None and resume_from[1] is not None:

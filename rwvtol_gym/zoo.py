@@ -21,7 +21,9 @@ What does not carry over: the recipes' ``eval_freq`` and ``checkpoint_freq`` are
 saves its own ``best_model.zip``, by mean return, beside the last model); the zoo builds its training env from
 ``gym.make`` copies (``DummyVecEnv``), not the batched env of :mod:`rwvtol_gym.training`, so it trains slower,
 on the same dynamics. ``enjoy`` makes its env with the config's ``env_kwargs`` (reward weights, disturbances);
-``record_video`` only with those of its own ``--env-kwargs`` flag.
+``record_video`` only with those of its own ``--env-kwargs`` flag. A recipe's ``policy_kwargs.actor_hidden``
+(observation blocks the actor does not see) becomes the zoo's custom-policy entry: the dotted path of
+:class:`rwvtol_gym.actor_critic.PrivilegedCriticPolicy` and the blocks' column indices.
 """
 
 from __future__ import annotations
@@ -33,11 +35,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 from rwvtol_gym import ENV_IDS
-from rwvtol_gym.training import ACTIVATIONS, ALGOS, Curriculum, load_hyperparams
+from rwvtol_gym.training import ACTIVATIONS, ALGOS, Curriculum, actor_hidden_columns, load_hyperparams
 
 ROOT = Path(__file__).resolve().parent.parent
 HYPERPARAMS_DIR = ROOT / "agents" / "hyperparams"
@@ -45,6 +48,8 @@ ZOO_DIR = HYPERPARAMS_DIR / "zoo"
 # Recipe keys with no zoo config counterpart (see the module docstring).
 # select_best has none: the zoo keeps its own best_model.zip (by mean return) beside the last model.
 DROPPED = ("eval_freq", "checkpoint_freq", "select_best")
+# The zoo imports a policy given by its dotted path.
+PRIVILEGED_CRITIC = "rwvtol_gym.actor_critic.PrivilegedCriticPolicy"
 
 
 class InitialStateCurriculum(BaseCallback):
@@ -91,13 +96,24 @@ def _flow(value: Any) -> str:
     return yaml.safe_dump(value, default_flow_style=True, width=10**6).removesuffix("\n...\n").strip()
 
 
-def to_zoo(hp: dict[str, Any], algo: str) -> dict[str, Any]:
+def to_zoo(hp: dict[str, Any], algo: str, env_id: str | None = None) -> dict[str, Any]:
     """One env's resolved recipe (:func:`~rwvtol_gym.training.load_hyperparams`) in the zoo's format.
 
+    A recipe whose ``policy_kwargs`` name blocks hidden from the actor (``actor_hidden``) becomes the zoo's
+    custom-policy form: ``policy`` the dotted path of :class:`~rwvtol_gym.actor_critic.PrivilegedCriticPolicy`
+    (the zoo imports it) and ``actor_hidden`` the blocks' column indices in ``env_id``'s observation.
+
     Raises:
-        ValueError: For an ``activation_fn`` or ``action_noise`` type the zoo cannot express.
+        ValueError: For an ``activation_fn`` or ``action_noise`` type the zoo cannot express, or an
+            ``actor_hidden`` without ``env_id``.
     """
     zoo: dict[str, Any] = {}
+    if "actor_hidden" in (hp.get("policy_kwargs") or {}):
+        if env_id is None:
+            raise ValueError("policy_kwargs.actor_hidden needs the env id (its observation layout) to convert")
+        layout = gym.make(env_id, **(hp.get("env_kwargs") or {})).unwrapped.observation_layout
+        hidden = actor_hidden_columns(hp["policy_kwargs"]["actor_hidden"], layout)
+        hp = hp | {"policy": PRIVILEGED_CRITIC, "policy_kwargs": hp["policy_kwargs"] | {"actor_hidden": hidden}}
     for key, value in hp.items():
         if key in DROPPED:
             continue
@@ -141,7 +157,7 @@ def recipe_algo(path: Path) -> str:
 def zoo_yaml(path: Path) -> str:
     """The zoo config text generated from the recipe file ``path``: one entry per registered id."""
     algo = recipe_algo(path)
-    table = {env_id: to_zoo(load_hyperparams(path, env_id, algo), algo) for env_id in ENV_IDS}
+    table = {env_id: to_zoo(load_hyperparams(path, env_id, algo), algo, env_id) for env_id in ENV_IDS}
     header = (
         f"# Generated from ../{path.name} by `python -m rwvtol_gym.zoo write-hyperparams`: edit that file, not this.\n"
         "# rl-baselines3-zoo format (its strings are evaluated by the zoo itself); eval/checkpoint frequencies are\n"

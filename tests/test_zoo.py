@@ -80,6 +80,22 @@ def test_to_zoo_conversions():
     }
 
 
+def test_to_zoo_names_the_privileged_critic_policy_and_the_hidden_columns():
+    from rwvtol_gym.zoo import PRIVILEGED_CRITIC, to_zoo
+
+    hp = {
+        "policy": "MlpPolicy",
+        "policy_kwargs": {"net_arch": [64, 64], "actor_hidden": ["position_error"]},
+        "env_kwargs": {"integral_observation": True, "position_error_limit": 0.5},
+    }
+    zoo_hp = to_zoo(hp, "ppo", "rwvtol/Hexacopter-Hover-v1")
+    assert zoo_hp["policy"] == PRIVILEGED_CRITIC
+    assert zoo_hp["policy_kwargs"] == "dict(net_arch=[64, 64], actor_hidden=[0, 1, 2])"
+    assert hp["policy"] == "MlpPolicy"  # the caller's recipe is left as it was
+    with pytest.raises(ValueError, match="env id"):
+        to_zoo(hp, "ppo")
+
+
 def test_every_zoo_config_is_accepted_by_the_zoo(tmp_path):
     """The zoo's own preprocessing of each entry gives constructor arguments its algorithm accepts."""
     import argparse
