@@ -68,8 +68,23 @@ rwvtol/Hexacopter-Hover-v1:
   # before the phase. In seed 1's run the held-out success fell from 16 of 16 (1.6M-2.4M steps, 4-9 cm, none
   # strict) to 8-15 of 16 from 2.9M on, and select_best's grade (2 strict, 1 loose, 0 failed) ranked its 3.5M
   # snapshot (13 strict, 3 failed) above the safe, less precise ones.
+  # The actor acts on the position error saturated at 0.5 m (2026-12-21: position_error_limit 0.5 appends the
+  # saturated block; actor_hidden hides the raw error from the actor, PrivilegedCriticPolicy), and the critic sees
+  # both. Why: these policies were low-gain near the setpoint, so the hold offset wandered by centimetres from
+  # one update to the next. The observation statistics of the raw error (std 0.45-0.85 m, from initial states up to
+  # 1 m off) make a centimetre a tiny input; the saturated block's std is 0.13-0.18 m, and the gain |da/de_p| at
+  # the end of an episode went from 1.5 / 2.3 to 4.1 / 4.5 per m (seeds 4 / 1). Five seeds, 20 evaluation episodes
+  # each (seeds 10000..): strict success 100 / 100 / 100 / 95 / 100 %, median final error 0.60 / 0.67 / 1.13 / 0.98
+  # / 0.55 cm, no crash (the recipe before: 95 / 100 / 95 / 95 / 45 %, 1.3 / 1.7 / 1.7 / 1.0 / 2.2 cm). On 100
+  # fresh episodes a seed (60000..60099): strict 99 / 100 / 100 / 98 / 100 %, 0.38-1.13 cm, crashes 1 / 0 / 0 / 1 / 0
+  # % (before: 96 / 97 / 83 / 94 / 30 %, 1.0-2.2 cm, crashes 4 / 3 / 0 / 0 / 1 %). select_best shipped snapshots
+  # from 0.8M-3.5M steps; about 8 minutes a run with two sharing the cores (6,400-7,800 env-steps/s).
   n_timesteps: 3500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.86, final_learning_rate: 0.0001}
+  policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0, activation_fn: tanh, actor_hidden: [position_error]}
+  env_kwargs:
+    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
+    position_error_limit: 0.5
 rwvtol/Helicopter-Hover-v0:
   # The defaults with the hexacopter's reward, 5M steps at a decaying rate, and the best snapshot on held-out episodes. The
   # hexacopter's full precise recipe (gSDE, log_std -3, curriculum, precision kernel, attitude 1.0) was tried on

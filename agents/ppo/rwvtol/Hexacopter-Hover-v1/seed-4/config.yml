@@ -5,6 +5,7 @@ env_kwargs:
     precision: 0.5
     precision_scale: 10.0
     attitude: 1.0
+  position_error_limit: 0.5
 seed: 4
 n_envs: 32
 timesteps: 3500000
@@ -30,6 +31,8 @@ hyperparams:
     - 64
     log_std_init: -3.0
     activation_fn: tanh
+    actor_hidden:
+    - position_error
   use_sde: true
   sde_sample_freq: 8
 curriculum:
