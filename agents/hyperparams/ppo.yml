@@ -156,6 +156,17 @@ rwvtol/TiltQuad-Hover-v0:
   # end of an episode 0.7-1.1 per m (TiltQuad-Track's agent: 1.9-6.6), growing with training (in the attitude-
   # integral run: 0.23 at 2M steps, 0.6-0.9 at 4M), so offsets of a few centimetres decay at ~0.5 cm/s and are
   # still shrinking at 10 s.
+  # Tried on 2026-12-21 and not kept (100 fresh episodes a seed, 60000..60099, against these agents' figures):
+  # - smoothness weight 0.2 (from 0.02), to damp the stop-to-stop tilt swings of the crashes, seeds 0 and 3:
+  #   crashes 4 -> 3 % and 9 -> 5 %, but 69 / 82 % success (82 / 90 %), 6.9 / 5.0 cm (5.1 / 2.4 cm), 0.024 / 0.037 rad.
+  # - the hexacopter's saturated position error (above), seeds 0, 1 and 3 with PrivilegedCriticPolicy: seed 0
+  #   never learned (still 2.7 m off at 4.4M steps, every episode crashed), seed 1 97 -> 86 % success with 14 %
+  #   crashes (3 %), 1.8 cm (3.5), 0.013 rad, seed 3 73 % (90 %), 1.9 cm but 0.067 rad. Its crashes come late (2.5-9
+  #   s) from a growing tilt oscillation near the pose: the higher position gain leaves the integrating tilt
+  #   actuators less margin. With the saturated error replacing the raw one for the critic too (a prototype), seed
+  #   0 flew 98 % (strict 37 %, 1 % crashes, 2.2 cm, 0.011 rad), but seeds 1 and 3 began to learn at ~3M and
+  #   >4M steps instead of 1.0-1.1M and ended 2.6 cm / 0.061 rad and 1.3 m off (held-out episodes); at 1.0 m
+  #   instead of 0.5 m, seed 3 began at 2.0M and ended 2.4 cm / 0.039 rad.
   <<: *precise_hover
   n_timesteps: 4500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89, final_learning_rate: 0.0001}
