@@ -1,11 +1,12 @@
 """An actor-critic policy whose critic sees more than its actor (an asymmetric, privileged critic).
 
-The critic is used only in training, so it may see what the deployed actor should not: the actor of a
-saturated outer loop (``position_error_limit``) should act on the saturated position error alone, while the
-critic still needs the true distance to predict how soon a vehicle far off leaves the flight volume. PPO with
-the saturated error replacing the raw one learned later on two seeds of three (TiltQuad-Hover, see
-``agents/hyperparams/ppo.yml``); the end-to-end quadrotor policies of Eschmann et al. (2024) train their critic
-on the privileged state in the same way.
+The critic is used only in training, so it may see what the deployed actor should not. The use here: the
+actor of a saturated outer loop (``position_error_limit``) acts on the saturated position error alone, while
+the critic keeps the true distance, which its value of a vehicle far off depends on. With the saturated error
+replacing the raw one for both, TiltQuad-Hover's PPO began to learn millions of steps later on two seeds of
+three; with this policy every seed of the Hexacopter-Hover recipe met the 2 cm / 0.02 rad targets, which
+TiltQuad-Hover's did not (see ``agents/hyperparams/ppo.yml``). The end-to-end quadrotor policies of Eschmann
+et al. (2024) train their critic on privileged state in the same way.
 """
 
 from __future__ import annotations
