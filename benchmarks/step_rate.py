@@ -266,7 +266,7 @@ def ppo_model(env_id: str, native: bool, threads: int = 1, batch_size: int | Non
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from rwvtol_gym.envs.sb3 import make_sb3_vec_env
-    from rwvtol_gym.training import ACTIVATIONS, ALGO_KWARGS, learning_rate, load_hyperparams
+    from rwvtol_gym.training import ALGO_KWARGS, learning_rate, load_hyperparams, resolve_policy
 
     torch.set_num_threads(threads)
     hp = load_hyperparams(PPO_HYPERPARAMS, env_id, "ppo")
@@ -278,15 +278,14 @@ def ppo_model(env_id: str, native: bool, threads: int = 1, batch_size: int | Non
     normalize = hp.get("normalize", True)
     if normalize:
         venv = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **(normalize if isinstance(normalize, dict) else {}))
-    policy_kwargs = dict(hp.get("policy_kwargs") or {})
-    if "activation_fn" in policy_kwargs:
-        policy_kwargs["activation_fn"] = getattr(torch.nn, ACTIVATIONS[policy_kwargs["activation_fn"]])
+    layout = gym.make(env_id, **env_kwargs).unwrapped.observation_layout
+    policy, policy_kwargs = resolve_policy("ppo", hp.get("policy", "MlpPolicy"), hp.get("policy_kwargs"), layout)
     if net_arch is not None:
         policy_kwargs["net_arch"] = net_arch
     kwargs = {k: v for k, v in hp.items() if k in ALGO_KWARGS["ppo"] and k not in ("policy_kwargs", "learning_rate")}
     if batch_size is not None:
         kwargs["batch_size"] = batch_size
-    return PPO(hp.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu", policy_kwargs=policy_kwargs,
+    return PPO(policy, venv, seed=seed, device="cpu", policy_kwargs=policy_kwargs,
                learning_rate=learning_rate(hp.get("learning_rate", 3e-4)), **kwargs)  # fmt: skip
 
 

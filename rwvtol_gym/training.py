@@ -434,6 +434,28 @@ def actor_hidden_columns(names: Any, layout: dict[str, slice]) -> list[int]:
     return [i for n in names for i in range(layout[n].start, layout[n].stop)]
 
 
+def resolve_policy(
+    algo: str, policy: str, raw_kwargs: dict[str, Any] | None, layout: dict[str, slice], frame_stack: int = 1
+) -> tuple[Any, dict[str, Any]]:
+    """The SB3 policy (a name or class) and its keyword arguments for a recipe's ``policy`` and ``policy_kwargs``.
+
+    ``policy_kwargs.actor_hidden`` (observation block names, ``layout`` the env's) makes it
+    :class:`~rwvtol_gym.actor_critic.PrivilegedCriticPolicy`, the blocks' columns hidden from the actor.
+
+    Raises:
+        ValueError: For ``actor_hidden`` with another algorithm, policy or ``frame_stack > 1``, or a bad entry.
+    """
+    kwargs = _policy_kwargs(raw_kwargs)
+    if "actor_hidden" not in kwargs:
+        return policy, kwargs
+    # An asymmetric actor-critic: the actor does not see the named observation blocks, the critic does.
+    if algo != "ppo" or policy != "MlpPolicy" or frame_stack > 1:
+        raise ValueError("policy_kwargs.actor_hidden needs algo ppo, policy MlpPolicy and frame_stack 1")
+    from rwvtol_gym.actor_critic import PrivilegedCriticPolicy
+
+    return PrivilegedCriticPolicy, kwargs | {"actor_hidden": actor_hidden_columns(kwargs["actor_hidden"], layout)}
+
+
 def _policy_kwargs(raw: dict[str, Any] | None) -> dict[str, Any]:
     import torch
 
@@ -807,17 +829,8 @@ def train(cfg: TrainConfig) -> Path:
         )
     venv = _make_env(cfg, cfg.n_envs, cfg.seed)
     eval_env = _make_env(cfg, 8, cfg.seed + 1_000_000)
-    policy_kwargs = _policy_kwargs(hp.get("policy_kwargs"))
-    policy_class: Any = policy
-    if "actor_hidden" in policy_kwargs:
-        # An asymmetric actor-critic: the actor does not see the named observation blocks, the critic does.
-        if cfg.algo != "ppo" or policy != "MlpPolicy" or frame_stack > 1:
-            raise ValueError("policy_kwargs.actor_hidden needs algo ppo, policy MlpPolicy and frame_stack 1")
-        from rwvtol_gym.actor_critic import PrivilegedCriticPolicy
-
-        layout = venv.get_attr("observation_layout")[0]
-        policy_kwargs["actor_hidden"] = actor_hidden_columns(policy_kwargs["actor_hidden"], layout)
-        policy_class = PrivilegedCriticPolicy
+    layout = venv.get_attr("observation_layout")[0]
+    policy_class, policy_kwargs = resolve_policy(cfg.algo, policy, hp.get("policy_kwargs"), layout, frame_stack)
     if normalize:
         if resume_from is not None and resume_from[1] is not None:
             venv = VecNormalize.load(str(resume_from[1]), venv)

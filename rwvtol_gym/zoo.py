@@ -21,9 +21,11 @@ What does not carry over: the recipes' ``eval_freq`` and ``checkpoint_freq`` are
 saves its own ``best_model.zip``, by mean return, beside the last model); the zoo builds its training env from
 ``gym.make`` copies (``DummyVecEnv``), not the batched env of :mod:`rwvtol_gym.training`, so it trains slower,
 on the same dynamics. ``enjoy`` makes its env with the config's ``env_kwargs`` (reward weights, disturbances);
-``record_video`` only with those of its own ``--env-kwargs`` flag. A recipe's ``policy_kwargs.actor_hidden``
-(observation blocks the actor does not see) becomes the zoo's custom-policy entry: the dotted path of
-:class:`rwvtol_gym.actor_critic.PrivilegedCriticPolicy` and the blocks' column indices.
+``record_video`` only with those of its own ``--env-kwargs`` flag, and the evaluation env of ``-optimize`` only
+with those of ``--eval-env-kwargs``: pass a recipe's observation options there (Hexacopter-Hover's
+``position_error_limit:0.5``), or the env's observation will not fit the model. A recipe's
+``policy_kwargs.actor_hidden`` (observation blocks the actor does not see) becomes the zoo's custom-policy entry:
+the dotted path of :class:`rwvtol_gym.actor_critic.PrivilegedCriticPolicy` and the blocks' column indices.
 """
 
 from __future__ import annotations

@@ -22,6 +22,12 @@ ENV_ID = "rwvtol/Hexacopter-Hover-v1"
 ENV_NAME = ENV_ID.replace("/", "-")  # the zoo's folder name of an id
 # One torch thread: on a busy 2-core machine the default oversubscribes and a 2-trial study takes minutes.
 ENV = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+# The recipe's env options that shape the observation, as zoo command-line entries (key:value).
+OBSERVATION_KWARGS = [
+    f"{k}:{v}"
+    for k, v in (load_hyperparams(ROOT / "agents/hyperparams/ppo.yml", ENV_ID, "ppo").get("env_kwargs") or {}).items()
+    if k in ("position_error_limit", "integral_observation")
+]
 TINY = ["-params", "n_envs:2", "n_steps:64", "batch_size:64", "n_epochs:2"]
 
 
@@ -149,8 +155,9 @@ def test_rl_zoo3_enjoy_runs(zoo_run):
 def test_record_video_runs_through_rwvtol_gym_zoo(zoo_run, tmp_path):
     pytest.importorskip("moviepy", reason="moviepy is in the zoo extra; SB3's VecVideoRecorder writes with it")
     logs, _ = zoo_run
+    # record_video makes its env with its own --env-kwargs only: the recipe's observation option goes there
     zoo("record_video", "--algo", "ppo", "--env", ENV_ID, "-f", str(logs), "-n", "8", "-o", str(tmp_path),
-        cwd=logs, module="rwvtol_gym.zoo")  # fmt: skip
+        "--env-kwargs", *OBSERVATION_KWARGS, cwd=logs, module="rwvtol_gym.zoo")  # fmt: skip
     videos = list(tmp_path.glob("*.mp4"))
     assert videos and videos[0].stat().st_size > 0
 
@@ -166,6 +173,7 @@ def test_rl_zoo3_optimize_two_trials_with_sqlite(tmp_path):
         "-n", "256", "--log-folder", str(tmp_path / "logs"), "-optimize", "--n-trials", "2", "--n-jobs", "1",
         "--sampler", "random", "--pruner", "none", "--n-evaluations", "1", "--eval-episodes", "1",
         "--storage", storage, "--study-name", "tiny", "--no-optim-plots", "--seed", "0", "-params", "n_envs:1",
+        "--eval-env-kwargs", *OBSERVATION_KWARGS,  # the zoo's evaluation env does not get the config's env_kwargs
         cwd=tmp_path,
     )  # fmt: skip
     study = optuna.load_study(study_name="tiny", storage=storage)
