@@ -78,7 +78,7 @@ rwvtol/Hexacopter-Hover-v1:
   # / 0.55 cm, no crash (the recipe before: 95 / 100 / 95 / 95 / 45 %, 1.3 / 1.7 / 1.7 / 1.0 / 2.2 cm). On 100
   # fresh episodes a seed (60000..60099): strict 99 / 100 / 100 / 98 / 100 %, 0.38-1.13 cm, crashes 1 / 0 / 0 / 1 / 0
   # % (before: 96 / 97 / 83 / 94 / 30 %, 1.0-2.2 cm, crashes 4 / 3 / 0 / 0 / 1 %). select_best shipped snapshots
-  # from 0.8M-3.5M steps; about 8 minutes a run with two sharing the cores (6,400-7,800 env-steps/s).
+  # from 0.8M-3.5M steps; 391-453 s a run with two sharing the cores (7,700-9,000 env-steps/s over the run).
   n_timesteps: 3500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.86, final_learning_rate: 0.0001}
   policy_kwargs: {net_arch: [64, 64], log_std_init: -3.0, activation_fn: tanh, actor_hidden: [position_error]}

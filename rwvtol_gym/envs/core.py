@@ -646,16 +646,18 @@ class RotorcraftSim:
             info["termination_reason"] = reason
         else:
             obs, out, reason, info = self._step_general(action, frozen)
+        saturated = self._saturated_position_error(obs)  # once a step: integrated and appended below
         if self.integral_observation:
             # Integrate the position error the policy observes (noisy and delayed where the sensors are;
             # saturated where position_error_limit is set), as a flight computer would, clipped against wind-up;
             # rows whose step the caller discards keep theirs.
             live_rows = slice(None) if frozen is None else ~np.asarray(frozen, dtype=bool)
-            observed = self._saturated_position_error(obs[live_rows])
             self.position_error_integral[live_rows] = np.clip(
-                self.position_error_integral[live_rows] + observed * self.control_dt, -INTEGRAL_LIMIT, INTEGRAL_LIMIT
+                self.position_error_integral[live_rows] + saturated[live_rows] * self.control_dt,
+                -INTEGRAL_LIMIT,
+                INTEGRAL_LIMIT,
             )
-        return self._with_extra_blocks(obs), out[0], reason >= 0, info
+        return self._with_extra_blocks(obs, saturated), out[0], reason >= 0, info
 
     def advance(
         self, action: np.ndarray, out: np.ndarray | None = None, reason: np.ndarray | None = None
@@ -763,13 +765,14 @@ class RotorcraftSim:
         limit = np.float32(self.position_error_limit)
         return np.clip(saturated.astype(np.float32), -limit, limit)  # within the Box despite rounding
 
-    def _with_extra_blocks(self, obs: np.ndarray) -> np.ndarray:
-        """``obs`` with the optional blocks appended: the integral, then the saturated position error."""
+    def _with_extra_blocks(self, obs: np.ndarray, saturated: np.ndarray | None = None) -> np.ndarray:
+        """``obs`` with the optional blocks appended: the integral, then the saturated position error
+        (``saturated``, where the caller has it already)."""
         blocks = [obs]
         if self.integral_observation:
             blocks.append(self.position_error_integral.astype(np.float32))
         if self.position_error_limit is not None:
-            blocks.append(self._saturated_position_error(obs))
+            blocks.append(self._saturated_position_error(obs) if saturated is None else saturated)
         return blocks[0] if len(blocks) == 1 else np.concatenate(blocks, axis=1)
 
     def _integrate_disturbed(self, inputs: np.ndarray, external: np.ndarray | None) -> None:
