@@ -178,7 +178,7 @@ class Curriculum:
     decayed by then). The intent: episodes from the full distribution spend their first seconds on the
     approach, whose large advantages may drown the small ones of the last centimetres of the hold, while
     near-setpoint episodes give the whole batch to the hold, which sets the final error (what it buys on the
-    shipped recipe is measured in the README). YAML: ``curriculum: {start: 0.1, until: 0.25, final: 0.1,
+    shipped recipe is measured in docs/learning.md). YAML: ``curriculum: {start: 0.1, until: 0.25, final: 0.1,
     final_from: 0.85, final_learning_rate: 0.0001}``.
 
     Attributes:

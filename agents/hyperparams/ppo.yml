@@ -60,7 +60,7 @@ rwvtol/Hexacopter-Hover-v1:
   # (same rate and steps) to 1.1-2.1 and 8-13 cm; at scale 0.1 with the recipe's decayed rate (5e-5 to 0 from
   # 2.5M) not at all (2.8 and 6.8 cm). Over five seeds with this recipe (20 evaluation episodes each): strict
   # success 95 / 100 / 95 / 95 / 45 %, median final error 1.3 / 1.7 / 1.7 / 1.0 / 2.2 cm, but only seed 0's shipped
-  # snapshot comes from the phase, and its held-out error fell in the phase on one seed of five (see the README).
+  # snapshot comes from the phase, and its held-out error fell in the phase on one seed of five (see docs/learning.md).
   # Tried and not kept (2026-12-21, the helicopter's gain from a longer decaying schedule): 5M steps, the phase
   # from 90 % (4.5M), all five seeds. On the 20 evaluation episodes strict 100 / 90 / 80 / 95 / 100 %, 1.6 / 1.3
   # / 1.2 / 1.4 / 0.9 cm (seed 4 from 2.2 cm), but on 100 fresh episodes a seed (60000..60099) 0 / 34 / 8 / 11 /
