@@ -167,6 +167,21 @@ rwvtol/TiltQuad-Hover-v0:
   #   0 flew 98 % (strict 37 %, 1 % crashes, 2.2 cm, 0.011 rad), but seeds 1 and 3 began to learn at ~3M and
   #   >4M steps instead of 1.0-1.1M and ended 2.6 cm / 0.061 rad and 1.3 m off (held-out episodes); at 1.0 m
   #   instead of 0.5 m, seed 3 began at 2.0M and ended 2.4 cm / 0.039 rad.
+  # Tried on 2026-12-21 (session 16) and not kept, each on 100 fresh episodes a seed (60000..60099) against these
+  # agents (seed 0: 82 % success, strict 5 %, 4 % crashes, 5.1 cm, 0.022 rad; seed 1: 97 / 21 / 3 %, 3.5 cm;
+  # seed 3: 90 / 24 / 9 %, 2.4 cm, 0.017 rad):
+  # - tilt actions as angle commands through the rival's servo (alpha_dot = (alpha_d - alpha) / 0.05 s, clipped
+  #   to the rate limit, alpha_d = action * tilt_limit; a prototype patch, not in the package), seeds 0 and 3:
+  #   74 / 76 % success, strict 4 / 4 %, crashes 4 / 17 %, 6.0 / 3.5 cm, 0.022 / 0.031 rad. The integrator is not
+  #   what limits these policies: without it they learn no better and crash more.
+  # - the servo with the saturated error and PrivilegedCriticPolicy (the recipe of the trial above), seeds 0 and 1: seed 0
+  #   had not learned by 2.4M steps (3.6 m held-out; stopped), seed 1 68 % success, 0 % crashes, 3.7 cm, 0.056 rad.
+  # - 5 s training episodes (the training env truncates at 500 steps, bootstrapped; the evaluations keep 10 s),
+  #   twice the recoveries from initial states per sample, seeds 0 and 3: 96 / 90 % success, strict 11 / 4 %,
+  #   crashes 4 / 2 %, 3.2 / 2.8 cm, 0.019 / 0.030 rad: seed 0 better, seed 3 less precise; not a fix.
+  # The crashes of seed 3 on 40 of those episodes (traced): 5 of 40 ended (out_of_bounds at 2.6-3.0
+  # s, tilt_limit at 2.0 s) after saturating 8-14 % of their actions and reaching body rates of 15-28 rad/s in
+  # the first 2 s; the 35 others saturated at most 6 % of their actions and peaked at 0.7-6.4 rad/s.
   <<: *precise_hover
   n_timesteps: 4500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89, final_learning_rate: 0.0001}
