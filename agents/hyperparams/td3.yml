@@ -70,6 +70,10 @@ rwvtol/Helicopter-Hover-v0:
   # The learning rate decaying linearly from 1e-3 (what took PPO's helicopter within 2 cm), 300k steps, seeds 3
   # and 4 (0 % each at 300k with these settings), about 19 minutes a run with two sharing: seed 3 0 %, 39 cm, 25 %
   # crashes; seed 4 95 %, 2.3 cm / 0.031 rad, 5 % crashes (strict 0 %). One seed of two; not kept.
+  # With the saturated position error in the observation as well (position_error_limit: 0.5, beside the raw
+  # error; 2026-12-21), 300k steps, curriculum until 0.5, seeds 0-4, 20 evaluation episodes each: success 90 / 80 /
+  # 20 / 40 / 100 % (without it 100 / 50 / 55 / 0 / 0 %), 3.7 / 3.9 / 12.0 / 10.7 / 2.7 cm, crashes 10 / 15 / 5 / 0 /
+  # 0 %, strict 0 %: mean success 66 % against 41 %, not 95 % on every seed; ~19 minutes a run, two sharing.
   n_timesteps: 600000
   curriculum: {start: 0.1, until: 0.25}
   gradient_steps: 8
