@@ -54,6 +54,9 @@ default:
 rwvtol/Hexacopter-Hover-v1:
   # twice the default budget buys precision (300k: 4.8 cm over 5 seeds, strict success 0 %); the full initial
   # states from 25 % of it
+  # With the saturated position error in the observation as well (position_error_limit: 0.5; 2026-12-21), 300k
+  # steps, curriculum until 0.5, seeds 0-4, 20 evaluation episodes each: success 100 %, strict 0 %, 3.5 / 5.4 /
+  # 4.3 / 6.7 / 4.3 cm, 0.056 / 0.082 / 0.020 / 0.005 / 0.017 rad: no precision gain at 300k; not kept.
   n_timesteps: 600000
   curriculum: {start: 0.1, until: 0.25}
 rwvtol/Helicopter-Hover-v0:
