@@ -179,9 +179,9 @@ rwvtol/TiltQuad-Hover-v0:
   # - 5 s training episodes (the training env truncates at 500 steps, bootstrapped; the evaluations keep 10 s),
   #   twice the recoveries from initial states per sample, seeds 0 and 3: 96 / 90 % success, strict 11 / 4 %,
   #   crashes 4 / 2 %, 3.2 / 2.8 cm, 0.019 / 0.030 rad: seed 0 better, seed 3 less precise; not a fix.
-  # The crashes of seed 3 on 40 of those episodes (traced): 5 of 40 ended (out_of_bounds at 2.6-3.0
-  # s, tilt_limit at 2.0 s) after saturating 8-14 % of their actions and reaching body rates of 15-28 rad/s in
-  # the first 2 s; the 35 others saturated at most 6 % of their actions and peaked at 0.7-6.4 rad/s.
+  # The crashes of seed 3 on 40 of those episodes (traced): 4 of 40 ended (three out_of_bounds at 2.6-3.0
+  # s, one tilt_limit at 2.0 s) after saturating 8-14 % of their actions and reaching body rates of 15-28 rad/s in
+  # the first 2 s; the 36 others saturated at most 6 % of their actions and peaked at 0.7-6.4 rad/s.
   <<: *precise_hover
   n_timesteps: 4500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89, final_learning_rate: 0.0001}
