@@ -278,7 +278,7 @@ def ppo_model(env_id: str, native: bool, threads: int = 1, batch_size: int | Non
     normalize = hp.get("normalize", True)
     if normalize:
         venv = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **(normalize if isinstance(normalize, dict) else {}))
-    layout = gym.make(env_id, **env_kwargs).unwrapped.observation_layout
+    layout = venv.get_attr("observation_layout")[0]  # as train() reads it, from the env it built
     policy, policy_kwargs = resolve_policy("ppo", hp.get("policy", "MlpPolicy"), hp.get("policy_kwargs"), layout)
     if net_arch is not None:
         policy_kwargs["net_arch"] = net_arch
