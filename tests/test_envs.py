@@ -535,6 +535,50 @@ def test_precision_weights_out_of_range_raise(weights, match):
         gym.make("rwvtol/Hexacopter-Hover-v1", reward_weights=weights)
 
 
+def test_tilt_weight_costs_the_tilt_angles_as_a_fraction_of_the_stop():
+    from rwvtol_gym.vehicles import tiltquad
+
+    env = gym.make("rwvtol/TiltQuad-Hover-v0", reward_weights={"tilt": 0.2})
+    plain = gym.make("rwvtol/TiltQuad-Hover-v0")
+    for e in (env, plain):
+        e.reset(seed=3)
+    stop = env.unwrapped.params.tilt_limit
+    action = np.zeros(8, dtype=np.float32)
+    action[4:] = (0.5, -0.25, 0.1, 0.0)  # tilt rates: the tilts move away from 0 at different speeds
+    for _ in range(15):
+        _, r, _, _, info = env.step(action)
+        _, r_plain, _, _, info_plain = plain.step(action)
+        alpha = tiltquad.tilt_angles(env.unwrapped.sim.state[0])
+        assert np.any(alpha != 0.0)
+        assert info["reward_tilt"] == pytest.approx(-0.2 * np.mean((alpha / stop) ** 2), rel=1e-12)
+        assert r == pytest.approx(r_plain + info["reward_tilt"], rel=1e-12)  # the only change to the reward
+        assert r == sum(info[k] for k in (*REWARD_TERMS, "reward_tilt"))
+    assert "reward_tilt" not in info_plain  # off (0) by default: the default reward is untouched
+
+
+def test_tilt_weight_vector_rows_equal_single_envs():
+    n, kwargs = 2, {"reward_weights": {"tilt": 0.5}, "integral_observation": True}
+    envs = gym.make_vec("rwvtol/TiltQuad-Hover-v0", num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    singles = [gym.make("rwvtol/TiltQuad-Hover-v0", **kwargs) for _ in range(n)]
+    envs.reset(seed=4)
+    for i, e in enumerate(singles):
+        e.reset(seed=4 + i)
+    rng = np.random.default_rng(2)
+    for _ in range(10):
+        actions = rng.uniform(-0.3, 0.3, size=(n, 8)).astype(np.float32)
+        _, reward, _, _, info = envs.step(actions)
+        for i, e in enumerate(singles):
+            _, r, _, _, single_info = e.step(actions[i])
+            assert reward[i] == r and info["reward_tilt"][i] == single_info["reward_tilt"] < 0.0
+
+
+@pytest.mark.parametrize("env_id", ["rwvtol/Helicopter-Hover-v0", "rwvtol/Hexacopter-Hover-v1"])
+def test_tilt_weight_on_a_vehicle_without_tilting_rotors_raises(env_id):
+    with pytest.raises(ValueError, match="'tilt' applies to vehicles with tilting rotors"):
+        gym.make(env_id, reward_weights={"tilt": 0.1})
+    gym.make(env_id, reward_weights={"tilt": 0.0})  # 0 (the default) is every vehicle's
+
+
 def test_integral_observation_accumulates_the_observed_position_error():
     from rwvtol_gym.envs.core import INTEGRAL_LIMIT
 

@@ -49,6 +49,9 @@ class RewardWeights:
     decimetre. The wide kernel ``exp(−cost)`` gives a gradient from metres away; the narrow kernel
     ``exp(−k·cost)`` (off with β = 0) separates 1 cm from 5 cm, where the wide one changes by only 4 %. The
     effort and smoothness terms are small penalties on the action; a termination costs ``termination``.
+    ``tilt`` (vehicles with tilting rotors only) costs the tilt angles: ``tilt·mean((α/α_max)²)``, α_max the
+    tilt stop. A tilt at its stop has lost half its authority (the stop blocks one direction); and an
+    over-actuated vehicle holds a pose with a family of tilt trims, of which this picks the least tilted.
     """
 
     position: float = 1.0  # 1/m
@@ -60,6 +63,7 @@ class RewardWeights:
     termination: float = 50.0  # one-off penalty on a termination
     precision: float = 0.0  # share β of the narrow kernel in the tracking term, in [0, 1]
     precision_scale: float = 10.0  # how much narrower the narrow kernel is (k >= 1)
+    tilt: float = 0.0  # per mean squared tilt angle as a fraction of the tilt stop (tilting rotors only)
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
@@ -380,6 +384,11 @@ class RotorcraftSim:
         self.physics_dt = self.control_dt / self.substeps
         self.weights = reward_weights
         self.limits = spec.limits
+        if reward_weights.tilt > 0.0 and not hasattr(self.vehicle, "tilt_angles"):
+            raise ValueError(
+                f"reward weight 'tilt' applies to vehicles with tilting rotors (TiltQuad); {spec.name} has none, "
+                f"so it must be 0, got {reward_weights.tilt}"
+            )
 
         bounds_fn = spec.command_bounds or self.vehicle.command_bounds
         low, high = (np.asarray(b, dtype=float) for b in bounds_fn(params))
@@ -657,7 +666,13 @@ class RotorcraftSim:
                 -INTEGRAL_LIMIT,
                 INTEGRAL_LIMIT,
             )
-        return self._with_extra_blocks(obs, saturated), out[0], reason >= 0, info
+        reward = out[0]
+        if self.weights.tilt > 0.0:
+            # Not in the compiled pass: it is one vehicle's term, and off (0) by default.
+            alpha = self.vehicle.tilt_angles(self.state) / self.params.tilt_limit
+            info["reward_tilt"] = -self.weights.tilt * np.mean(alpha * alpha, axis=1)
+            reward = reward + info["reward_tilt"]
+        return self._with_extra_blocks(obs, saturated), reward, reason >= 0, info
 
     def advance(
         self, action: np.ndarray, out: np.ndarray | None = None, reason: np.ndarray | None = None
@@ -675,7 +690,8 @@ class RotorcraftSim:
 
         Returns:
             ``(obs, out, reason)``: float32 observations ``(N, obs_size)`` without the integral block;
-            ``out`` ``(9, N)``, the reward and then the ``info`` terms in ``_INFO_KEYS`` order; the termination
+            ``out`` ``(9, N)``, the reward (without the ``tilt`` term, which :meth:`step` adds) and then the
+            ``info`` terms in ``_INFO_KEYS`` order; the termination
             reason per row (an index into :data:`TERMINATION_REASONS`, −1 when not terminated).
 
         Raises:

@@ -33,20 +33,23 @@ _WEIGHTS = (
     ("w_term", "termination", "–"),
     ("β", "precision", "–"),
     ("k", "precision_scale", "–"),
+    ("w_α", "tilt", "–"),
 )
 
 REWARDS = """\
 ``r = exp(−c) − w_u·mean((a − a_trim)²) − w_Δ·mean((a − a_prev)²) − w_term·[terminated]`` with
 ``c = w_p‖e_p‖ + w_R θ + w_v‖e_v‖ + w_ω‖ω − ω_d‖``, θ the geodesic angle between R and R_d. With
 ``precision`` β > 0 the tracking term exp(−c) becomes (1 − β)·exp(−c) + β·exp(−k·c), whose narrow kernel
-separates centimetres. The tracking term is 0 on the terminating step. The weights are the fields of
+separates centimetres. On a vehicle with tilting rotors, ``tilt`` w_α > 0 adds −w_α·mean((α/α_max)²), α the
+tilt angles and α_max the tilt stop (``reward_tilt`` in ``info``; any other vehicle raises ``ValueError``).
+The tracking term is 0 on the terminating step. The weights are the fields of
 ``reward_weights`` (:class:`~rwvtol_gym.envs.core.RewardWeights`, or a dict of overrides):
 
 {weights}
 
 ``info`` contains the individual reward terms (``reward_tracking``, ``reward_effort``, ``reward_smoothness``,
-``reward_termination``, which sum to the reward) and the errors (``position_error``, ``attitude_error``,
-``velocity_error``, ``rate_error``)."""
+``reward_termination``, and ``reward_tilt`` where w_α > 0, which sum to the reward) and the errors
+(``position_error``, ``attitude_error``, ``velocity_error``, ``rate_error``)."""
 
 EPISODE_END = """\
 Termination (reason in ``info["termination_reason"]``): non-finite state, more than {position_error:g} m from the

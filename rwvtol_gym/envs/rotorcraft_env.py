@@ -155,7 +155,9 @@ class RotorcraftEnv(SimShell, gym.Env):
         self._reason = np.empty(1, dtype=np.int64)
         # Whether a step can take the one-call path (fixed at construction), and the action shape it checks.
         sim = self.sim
-        self._one_call = sim.fused and not sim.integral_observation and sim.position_error_limit is None
+        self._one_call = (
+            sim.fused and not sim.integral_observation and sim.position_error_limit is None and sim.weights.tilt == 0
+        )
         self._action_shape = self.action_space.shape
 
     # --- public maps a controller uses ----------------------------------------------------------------------
