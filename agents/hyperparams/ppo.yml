@@ -182,14 +182,30 @@ rwvtol/TiltQuad-Hover-v0:
   # The crashes of seed 3 on 40 of those episodes (traced): 4 of 40 ended (three out_of_bounds at 2.6-3.0
   # s, one tilt_limit at 2.0 s) after saturating 8-14 % of their actions and reaching body rates of 15-28 rad/s in
   # the first 2 s; the 36 others saturated at most 6 % of their actions and peaked at 0.7-6.4 rad/s.
+  # The recipe since 2026-12-21 (session 17) adds two things to the one above ("these agents" above are its
+  # agents): a cost on the tilt angles (reward weight tilt 0.2: -0.2 * mean((alpha / alpha_max)^2), alpha_max the
+  # 60 deg stop) and the hexacopter's saturated position error (position_error_limit 0.5, the actor on it, the
+  # critic on the raw error too). Why the tilt cost: in the trace above the crashing episodes had their tilts at
+  # the stops in 9-36 % of the first 2 s (tilt angle x step), the others mostly 0-5 %; a tilt at its stop has
+  # lost one direction of its authority. Nothing in the reward held the tilts off the stops, nor picked one of
+  # the family of tilt trims that hold an over-actuated pose. The tilt cost alone (a prototype patch, seeds 0 and
+  # 3, 100 fresh episodes): 87 / 97 % success, no crash (4 / 9 %), but 5.2 / 4.1 cm, strict 3 / 4 %. With the
+  # saturated error as well (this recipe; the saturated error without the tilt cost: one seed of three never
+  # learned, one crashed in 14 %, above) every seed learned by 1.0-1.5M steps; on the 100 fresh episodes:
+  # success 100 / 90 / 96 / 95 / 96 % (seeds 0-4), strict 51 / 52 / 32 / 27 / 34 %, median final error 1.84 / 1.74
+  # / 2.39 / 2.42 / 2.27 cm and 0.013 / 0.012 / 0.012 / 0.011 / 0.016 rad, crashes 0 / 10 / 3 / 5 / 1 %. On the
+  # README's table: success 95 % [92 %, 98 %] (80 % [70 %, 90 %] before), strict 32 % [15 %, 38 %] (5 %), 2.29 cm
+  # (3.73), crashes 5 % (12 %). Its crashes come later (1.7-5.4 s on seed 1) and end in divergent body rates
+  # (30 rad/s) or a flip more than at the stops. About 14 minutes a run, two sharing the cores.
   <<: *precise_hover
   n_timesteps: 4500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89, final_learning_rate: 0.0001}
-  policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh}
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh, actor_hidden: [position_error]}
   checkpoint_freq: 500000
   env_kwargs:
-    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
+    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0, tilt: 0.2}
     integral_observation: true
+    position_error_limit: 0.5
 rwvtol/Hexacopter-Track-v1: &precise_track
   # The precise hover recipe on the tracking tasks, with the position-error integral in the observation and a
   # 128-128 net over 5M steps. The plain recipe (the helicopter's, below) left one to three of five seeds per

@@ -16,7 +16,9 @@
 # clipped) did not help: 0 % success, 1.1 m / 0.27 rad after 300k steps (not kept). Nor did the position-error
 # integral in the observation (integral_observation, which took PPO there from 30-95 % to 85-100 % per seed):
 # seeds 0 and 1, 300k steps, 0 % success, 2.7 / 2.4 m and 1.3 / 1.6 rad (20 evaluation episodes each), worse than
-# without it; about 9 minutes a run with two sharing the machine (not kept).
+# without it; about 9 minutes a run with two sharing the machine (not kept). Nor did PPO's tilt cost (reward weight
+# tilt 0.2, which took PPO's crashes from 12 % to 5 %; seed 0, 2026-12-21): 0 % success, 0.97 m / 0.24 rad on the
+# 20 evaluation episodes (held-out 1.4 m at 300k steps), about 10 minutes beside a PPO run (not kept).
 # SB3-contrib's CrossQ (batch-normalised critics, no target network) with these settings (16 envs, 4 gradient
 # steps, 3-step returns, curriculum until 0.5, the precise reward; pi and qf 256-256, no action noise: it
 # explores with its entropy term) on seed 0: held-out error 2.5 m at 50k steps, 0.78 m at 150k, 0.44 m at 300k;

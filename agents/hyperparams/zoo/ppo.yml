@@ -72,7 +72,7 @@ rwvtol/Hexacopter-Track-v1:
 rwvtol/TiltQuad-Hover-v0:
   n_envs: 32
   n_timesteps: 4500000
-  policy: MlpPolicy
+  policy: rwvtol_gym.actor_critic.PrivilegedCriticPolicy
   normalize: dict(norm_obs=True, norm_reward=True, clip_obs=10.0)
   n_steps: 128
   batch_size: 1024
@@ -82,11 +82,11 @@ rwvtol/TiltQuad-Hover-v0:
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-3.0, activation_fn=nn.Tanh)
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-3.0, activation_fn=nn.Tanh, actor_hidden=[0, 1, 2])
   use_sde: true
   sde_sample_freq: 8
   callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {final: 0.1, final_from: 0.89, final_learning_rate: 0.0001, start: 0.1, until: 0.25}}]
-  env_kwargs: {integral_observation: true, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
+  env_kwargs: {integral_observation: true, position_error_limit: 0.5, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0, tilt: 0.2}}
 rwvtol/TiltQuad-Track-v0:
   n_envs: 32
   n_timesteps: 5000000

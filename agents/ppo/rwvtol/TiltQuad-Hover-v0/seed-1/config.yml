@@ -5,7 +5,9 @@ env_kwargs:
     precision: 0.5
     precision_scale: 10.0
     attitude: 1.0
+    tilt: 0.2
   integral_observation: true
+  position_error_limit: 0.5
 seed: 1
 n_envs: 32
 timesteps: 4500000
@@ -31,6 +33,8 @@ hyperparams:
     - 128
     log_std_init: -3.0
     activation_fn: tanh
+    actor_hidden:
+    - position_error
   use_sde: true
   sde_sample_freq: 8
 curriculum:
