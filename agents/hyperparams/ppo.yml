@@ -191,12 +191,16 @@ rwvtol/TiltQuad-Hover-v0:
   # the family of tilt trims that hold an over-actuated pose. The tilt cost alone (a prototype patch, seeds 0 and
   # 3, 100 fresh episodes): 87 / 97 % success, no crash (4 / 9 %), but 5.2 / 4.1 cm, strict 3 / 4 %. With the
   # saturated error as well (this recipe; the saturated error without the tilt cost: one seed of three never
-  # learned, one crashed in 14 %, above) every seed learned by 1.0-1.5M steps; on the 100 fresh episodes:
+  # learned, one crashed in 14 %, above) every seed learned by 1.0-1.3M steps (held-out within 10 cm); on the 100 fresh episodes:
   # success 100 / 90 / 96 / 95 / 96 % (seeds 0-4), strict 51 / 52 / 32 / 27 / 34 %, median final error 1.84 / 1.74
   # / 2.39 / 2.42 / 2.27 cm and 0.013 / 0.012 / 0.012 / 0.011 / 0.016 rad, crashes 0 / 10 / 3 / 5 / 1 %. On the
   # README's table: success 95 % [92 %, 98 %] (80 % [70 %, 90 %] before), strict 32 % [15 %, 38 %] (5 %), 2.29 cm
   # (3.73), crashes 5 % (12 %). Its crashes come later (1.7-5.4 s on seed 1) and end in divergent body rates
   # (30 rad/s) or a flip more than at the stops. About 14 minutes a run, two sharing the cores.
+  # A lead, not kept: the rates weight 0.2 (from 0.05) on top of this recipe, seeds 1 / 2 / 3, the same 100
+  # episodes: crashes 5 / 0 / 0 % (these agents: 10 / 3 / 5 %), success 94 / 95 / 98 % (90 / 96 / 95 %), but strict
+  # 40 / 25 / 12 % (52 / 32 / 27 %), 2.03 / 2.15 / 2.87 cm (1.74 / 2.39 / 2.42) and 0.015 / 0.026 / 0.018 rad
+  # (0.012 / 0.012 / 0.011): fewer crashes for less precision, as the smoothness weight did.
   <<: *precise_hover
   n_timesteps: 4500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89, final_learning_rate: 0.0001}
