@@ -200,7 +200,10 @@ rwvtol/TiltQuad-Hover-v0:
   # A lead, not kept: the rates weight 0.2 (from 0.05) on top of this recipe, seeds 1 / 2 / 3, the same 100
   # episodes: crashes 5 / 0 / 0 % (these agents: 10 / 3 / 5 %), success 94 / 95 / 98 % (90 / 96 / 95 %), but strict
   # 40 / 25 / 12 % (52 / 32 / 27 %), 2.03 / 2.15 / 2.87 cm (1.74 / 2.39 / 2.42) and 0.015 / 0.026 / 0.018 rad
-  # (0.012 / 0.012 / 0.011): fewer crashes for less precision, as the smoothness weight did.
+  # (0.012 / 0.012 / 0.011): fewer crashes for less precision, as the smoothness weight did. The rates weight 0.1,
+  # seeds 1 and 3, the same episodes: no crash on either (10 / 5 %), success 100 / 97 % (90 / 95 %), strict 56 / 31
+  # % (52 / 27 %), 1.70 / 2.08 cm (1.74 / 2.42) and 0.011 / 0.020 rad (0.012 / 0.011): the best of both on two
+  # seeds; the other three seeds were still training when this was written (2026-12-21), so it is not the recipe yet.
   <<: *precise_hover
   n_timesteps: 4500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89, final_learning_rate: 0.0001}
