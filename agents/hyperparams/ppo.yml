@@ -202,8 +202,11 @@ rwvtol/TiltQuad-Hover-v0:
   # 40 / 25 / 12 % (52 / 32 / 27 %), 2.03 / 2.15 / 2.87 cm (1.74 / 2.39 / 2.42) and 0.015 / 0.026 / 0.018 rad
   # (0.012 / 0.012 / 0.011): fewer crashes for less precision, as the smoothness weight did. The rates weight 0.1,
   # seeds 1 and 3, the same episodes: no crash on either (10 / 5 %), success 100 / 97 % (90 / 95 %), strict 56 / 31
-  # % (52 / 27 %), 1.70 / 2.08 cm (1.74 / 2.42) and 0.011 / 0.020 rad (0.012 / 0.011): the best of both on two
-  # seeds; the other three seeds were still training when this was written (2026-12-21), so it is not the recipe yet.
+  # % (52 / 27 %), 1.70 / 2.08 cm (1.74 / 2.42) and 0.011 / 0.020 rad (0.012 / 0.011). All five seeds (0-4) on
+  # those episodes: success 99 / 100 / 94 / 97 / 97 % (100 / 90 / 96 / 95 / 96), strict 36 / 56 / 35 / 31 / 45 %
+  # (51 / 52 / 32 / 27 / 34), crashes 0 / 0 / 6 / 0 / 3 % (0 / 10 / 3 / 5 / 1; means 1.8 % and 3.8 %), 1.97 / 1.70
+  # / 2.41 / 2.08 / 1.93 cm (1.84 / 1.74 / 2.39 / 2.42 / 2.27), 0.016 / 0.011 / 0.015 / 0.020 / 0.012 rad. Better on
+  # the whole, not on every seed (seed 2 crashes more); finished late on 2026-12-21, not yet benchmarked or shipped.
   <<: *precise_hover
   n_timesteps: 4500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89, final_learning_rate: 0.0001}
