@@ -197,23 +197,23 @@ rwvtol/TiltQuad-Hover-v0:
   # README's table: success 95 % [92 %, 98 %] (80 % [70 %, 90 %] before), strict 32 % [15 %, 38 %] (5 %), 2.29 cm
   # (3.73), crashes 5 % (12 %). Its crashes come later (1.7-5.4 s on seed 1) and end in divergent body rates
   # (30 rad/s) or a flip more than at the stops. About 14 minutes a run, two sharing the cores.
-  # A lead, not kept: the rates weight 0.2 (from 0.05) on top of this recipe, seeds 1 / 2 / 3, the same 100
-  # episodes: crashes 5 / 0 / 0 % (these agents: 10 / 3 / 5 %), success 94 / 95 / 98 % (90 / 96 / 95 %), but strict
-  # 40 / 25 / 12 % (52 / 32 / 27 %), 2.03 / 2.15 / 2.87 cm (1.74 / 2.39 / 2.42) and 0.015 / 0.026 / 0.018 rad
-  # (0.012 / 0.012 / 0.011): fewer crashes for less precision, as the smoothness weight did. The rates weight 0.1,
-  # seeds 1 and 3, the same episodes: no crash on either (10 / 5 %), success 100 / 97 % (90 / 95 %), strict 56 / 31
-  # % (52 / 27 %), 1.70 / 2.08 cm (1.74 / 2.42) and 0.011 / 0.020 rad (0.012 / 0.011). All five seeds (0-4) on
-  # those episodes: success 99 / 100 / 94 / 97 / 97 % (100 / 90 / 96 / 95 / 96), strict 36 / 56 / 35 / 31 / 45 %
-  # (51 / 52 / 32 / 27 / 34), crashes 0 / 0 / 6 / 0 / 3 % (0 / 10 / 3 / 5 / 1; means 1.8 % and 3.8 %), 1.97 / 1.70
-  # / 2.41 / 2.08 / 1.93 cm (1.84 / 1.74 / 2.39 / 2.42 / 2.27), 0.016 / 0.011 / 0.015 / 0.020 / 0.012 rad. Better on
-  # the whole, not on every seed (seed 2 crashes more); finished late on 2026-12-21, not yet benchmarked or shipped.
+  # Since 2026-12-21 (session 18) the recipe also raises the body-rates weight from 0.05 to 0.1, because the crashes
+  # left ended in divergent body rates. On the same 100 episodes, all five seeds (0-4), against the agents without it:
+  # success 99 / 100 / 94 / 97 / 97 % (100 / 90 / 96 / 95 / 96), strict 36 / 56 / 35 / 31 / 45 % (51 / 52 / 32 / 27 /
+  # 34), crashes 0 / 0 / 6 / 0 / 3 % (0 / 10 / 3 / 5 / 1; means 1.8 % and 3.8 %), 1.97 / 1.70 / 2.41 / 2.08 / 1.93 cm
+  # (1.84 / 1.74 / 2.39 / 2.42 / 2.27), 0.016 / 0.011 / 0.015 / 0.020 / 0.012 rad. Better on the whole, not on every
+  # seed (seed 2 crashes more). On the README's table: success 95 % [85 %, 95 %], strict 27 % [12 %, 48 %], 2.70 cm
+  # [2.10, 2.87], RMS 0.262 m (the rival's 0.263), crashes 5 % (the agents without it: 95 %, 32 %, 2.29 cm, 0.269 m,
+  # 5 %); its 20 episodes a seed move the medians by a few millimetres. The rates weight 0.2 instead, seeds 1 / 2 / 3,
+  # the same 100 episodes: crashes 5 / 0 / 0 %, success 94 / 95 / 98 %, but strict 40 / 25 / 12 %, 2.03 / 2.15 / 2.87
+  # cm and 0.015 / 0.026 / 0.018 rad: fewer crashes for less precision, as the smoothness weight did.
   <<: *precise_hover
   n_timesteps: 4500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89, final_learning_rate: 0.0001}
   policy_kwargs: {net_arch: [128, 128], log_std_init: -3.0, activation_fn: tanh, actor_hidden: [position_error]}
   checkpoint_freq: 500000
   env_kwargs:
-    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0, tilt: 0.2}
+    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0, tilt: 0.2, rates: 0.1}
     integral_observation: true
     position_error_limit: 0.5
 rwvtol/Hexacopter-Track-v1: &precise_track

@@ -6,6 +6,7 @@ env_kwargs:
     precision_scale: 10.0
     attitude: 1.0
     tilt: 0.2
+    rates: 0.1
   integral_observation: true
   position_error_limit: 0.5
 seed: 3
