@@ -79,6 +79,13 @@ rwvtol/Helicopter-Hover-v0:
   # error; 2026-12-21), 300k steps, curriculum until 0.5, seeds 0-4, 20 evaluation episodes each: success 90 / 80 /
   # 20 / 40 / 100 % (without it 100 / 50 / 55 / 0 / 0 %), 3.7 / 3.9 / 12.0 / 10.7 / 2.7 cm, crashes 10 / 15 / 5 / 0 /
   # 0 %, strict 0 %: mean success 66 % against 41 %, not 95 % on every seed; ~19 minutes a run, two sharing.
+  # On top of that (2026-12-21, session 18), 300k steps, seed 2 (20 % success above), 20 evaluation episodes:
+  # gamma 0.995 (a 2 s horizon instead of 1 s, as PPO's): 0 % success, 14.2 cm / 0.25 rad, 15 % crashes (its
+  # held-out error reached 0.13 m at 150k steps and grew to 0.20 m at 300k); target-policy smoothing noise 0.05
+  # (clip 0.1) instead of SB3's 0.2 (0.5), which smooths the critic over ±0.04 rad of flapping: 20 % success,
+  # 15.3 cm, 15 % crashes. Neither kept. The mean held-out returns (evaluations.npz) of the five seeds above
+  # from 250k to 300k steps: 348 -> 528, 357 -> 361, 342 -> 391, 333 -> 271, 413 -> 519 (seeds 0-4): still rising
+  # on three at the budget's end.
   n_timesteps: 600000
   curriculum: {start: 0.1, until: 0.25}
   gradient_steps: 8
