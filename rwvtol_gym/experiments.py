@@ -135,7 +135,7 @@ METRICS = {
 DISTRIBUTIONS = ("uniform", "loguniform", "int", "choice")
 # Fields of config.yml that the grid entry determines (train() writes them); others are not compared.
 CONFIG_FIELDS = ("algo", "env_id", "env_kwargs", "seed", "n_envs", "timesteps", "normalize", "action_noise")
-CONFIG_FIELDS += ("policy", "hyperparams", "curriculum", "select_best")
+CONFIG_FIELDS += ("policy", "hyperparams", "curriculum", "select_best", "train_episode_steps")
 TOKEN_NAME = ".grid-token"
 POLL_S = 1.0
 
@@ -217,6 +217,7 @@ class RunSpec:
             "policy": hp.get("policy", "MlpPolicy"),
             "hyperparams": {k: v for k, v in hp.items() if k not in RUN_KEYS},
             "curriculum": hp.get("curriculum"),
+            "train_episode_steps": hp.get("train_episode_steps"),
             # train() stores the parsed entry (``true`` becomes its default episode count) and the interval
             "select_best": sel.record(hp.get("eval_freq", DEFAULT_EVAL_FREQ))
             if (sel := Selection.from_hyperparams(hp.get("select_best")))

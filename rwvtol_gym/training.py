@@ -30,9 +30,9 @@ How the files are written, so that a kill at any moment leaves a run that resume
 Resuming (``resume=True``, ``--resume``) continues from :func:`latest_checkpoint`: the newest complete
 checkpoint, or the final ``model.zip`` where no checkpoint is as new (runs shorter than the checkpoint
 interval, runs from before this layout). ``progress.csv`` and ``evaluations.npz`` keep their rows up to the
-resumed step and continue after it. The resumed run must have the same algo, env id, env kwargs and
-normalisation (checked against ``config.yml``). A run without ``resume`` refuses a directory that holds
-checkpoints of an earlier run.
+resumed step and continue after it. The resumed run must have the same algo, env id, env kwargs,
+normalisation, frame stack and training episode length (checked against ``config.yml``). A run without
+``resume`` refuses a directory that holds checkpoints of an earlier run.
 Runs from before this layout are read too: their flat ``checkpoints/model_<N>_steps.zip`` +
 ``vecnormalize_<N>_steps.pkl`` pairs (when complete) and their ``progress.<k>.csv`` parts (joined in the
 learning curve).
@@ -114,6 +114,9 @@ RUN_KEYS = {
     # K > 1: the agent acts on its last K observations, VecFrameStack(VecNormalize(venv), K) in training (see
     # :func:`train`) and a per-episode stack kept by :class:`AgentPolicy` outside it
     "frame_stack",
+    # N: the training env truncates its episodes after N control steps (the periodic evaluation and the harness
+    # keep the task's own length); more, shorter episodes put more of the initial transients in the data
+    "train_episode_steps",
 }
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
 
@@ -569,12 +572,21 @@ def _frame_stack(value: Any) -> int:
     return value
 
 
-def _make_env(cfg: TrainConfig, n_envs: int, seed: int) -> Any:
+def _train_episode_steps(value: Any) -> int | None:
+    """The ``train_episode_steps`` of a recipe (``None`` or an integer ≥ 1); ``ValueError`` naming it otherwise."""
+    if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
+        raise ValueError(f"train_episode_steps must be an integer >= 1 (control steps), got {value!r}")
+    return value
+
+
+def _make_env(cfg: TrainConfig, n_envs: int, seed: int, max_episode_steps: int | None = None) -> Any:
+    """The batched env of a run, in VecMonitor; ``max_episode_steps`` overrides the registered episode length."""
     from stable_baselines3.common.vec_env import VecMonitor
 
     from rwvtol_gym.envs.sb3 import make_sb3_vec_env
 
-    return VecMonitor(make_sb3_vec_env(cfg.env_id, n_envs=n_envs, seed=seed, **cfg.env_kwargs))
+    length = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
+    return VecMonitor(make_sb3_vec_env(cfg.env_id, n_envs=n_envs, seed=seed, **cfg.env_kwargs, **length))
 
 
 def _run_normalizes(out: Path) -> bool:
@@ -708,7 +720,9 @@ def _evaluation_history(path: Path, steps: int) -> dict[str, list[Any]]:
     return history
 
 
-def _check_same_run(out: Path, cfg: TrainConfig, normalize: Any, frame_stack: int = 1) -> None:
+def _check_same_run(
+    out: Path, cfg: TrainConfig, normalize: Any, frame_stack: int = 1, train_episode_steps: int | None = None
+) -> None:
     """Raise ``ValueError`` where a resume would continue the run in ``out`` with other settings.
 
     A resume without ``--params`` of a run trained with it would otherwise train the model on another airframe
@@ -727,6 +741,7 @@ def _check_same_run(out: Path, cfg: TrainConfig, normalize: Any, frame_stack: in
                 "env_kwargs": cfg.env_kwargs,
                 "normalize": normalize,
                 "frame_stack": frame_stack,
+                "train_episode_steps": train_episode_steps,
             }
         )
     )
@@ -807,6 +822,7 @@ def train(cfg: TrainConfig) -> Path:
     checkpoint_freq = int(hp.pop("checkpoint_freq", 50_000))
     policy = hp.pop("policy", "MlpLstmPolicy" if cfg.algo == "recurrentppo" else "MlpPolicy")
     frame_stack = _frame_stack(hp.pop("frame_stack", 1))
+    train_episode_steps = _train_episode_steps(hp.pop("train_episode_steps", None))
     curriculum = Curriculum.from_hyperparams(hp.pop("curriculum", None))
     selection = Selection.from_hyperparams(hp.pop("select_best", None))
     # env keyword arguments from the YAML (e.g. reward weights), overridden by the command line's; a copy of
@@ -822,12 +838,12 @@ def train(cfg: TrainConfig) -> Path:
         resume_from = latest_checkpoint(out)
         if resume_from is None:
             raise FileNotFoundError(f"--resume: no complete checkpoint and no final model in {out}")
-        _check_same_run(out, cfg, normalize, frame_stack)
+        _check_same_run(out, cfg, normalize, frame_stack, train_episode_steps)
     elif _has_checkpoints(out):
         raise ValueError(
             f"{out} holds checkpoints of an earlier run: resume it (--resume) or train into another directory"
         )
-    venv = _make_env(cfg, cfg.n_envs, cfg.seed)
+    venv = _make_env(cfg, cfg.n_envs, cfg.seed, train_episode_steps)
     eval_env = _make_env(cfg, 8, cfg.seed + 1_000_000)
     layout = venv.get_attr("observation_layout")[0]
     policy_class, policy_kwargs = resolve_policy(cfg.algo, policy, hp.get("policy_kwargs"), layout, frame_stack)
@@ -935,6 +951,7 @@ def train(cfg: TrainConfig) -> Path:
         "action_noise": action_noise,
         "policy": policy,
         "frame_stack": frame_stack,
+        "train_episode_steps": train_episode_steps,
         "hyperparams": hp,
         "curriculum": curriculum.record() if curriculum else None,
         # with the evaluation interval: it sets the candidates, so it belongs to the recipe of the shipped model

@@ -26,6 +26,9 @@ with those of ``--eval-env-kwargs``: pass a recipe's observation options there (
 ``position_error_limit:0.5``), or the env's observation will not fit the model. A recipe's
 ``policy_kwargs.actor_hidden`` (observation blocks the actor does not see) becomes the zoo's custom-policy entry:
 the dotted path of :class:`rwvtol_gym.actor_critic.PrivilegedCriticPolicy` and the blocks' column indices.
+A recipe's ``train_episode_steps`` becomes ``max_episode_steps`` in the zoo's ``env_kwargs`` (``gym.make``'s
+argument): the zoo's training env truncates there and its evaluation env, made with ``--eval-env-kwargs``, does not;
+``enjoy`` makes its env with the config's ``env_kwargs``, so it flies the shorter episodes too.
 """
 
 from __future__ import annotations
@@ -143,8 +146,11 @@ def to_zoo(hp: dict[str, Any], algo: str, env_id: str | None = None) -> dict[str
             zoo["noise_std"] = float(value["sigma"])
         elif key == "curriculum":
             zoo["callback"] = [{"rwvtol_gym.zoo.InitialStateCurriculum": dict(value)}]
-        else:
+        elif key != "train_episode_steps":
             zoo[key] = value
+    if hp.get("train_episode_steps") is not None:
+        # gym.make's own argument; the zoo makes its evaluation env with --eval-env-kwargs, not env_kwargs
+        zoo["env_kwargs"] = dict(zoo.get("env_kwargs") or {}) | {"max_episode_steps": hp["train_episode_steps"]}
     return zoo
 
 

@@ -296,3 +296,36 @@ def test_select_best_entry_is_checked():
     for bad in ({"episodes": 0}, {"episodes": 2.5}, {"epsiodes": 4}, "yes"):
         with pytest.raises(ValueError, match="select_best"):
             Selection.from_hyperparams(bad)
+
+
+def test_train_episode_steps_shortens_the_training_episodes_only(tmp_path):
+    # The recipe key truncates the training env's episodes; the periodic evaluation (and so select_best and the
+    # shipped figures) keeps the task's 10 s episodes. The first rollout's episodes are 16 steps long, or shorter
+    # where a vehicle crashed; the tiny policy flies the held-out episodes for longer than that.
+    import csv
+
+    hp = yaml.safe_load(tiny_hyperparams(tmp_path, "ppo").read_text())
+    hp["default"] |= {"train_episode_steps": 16, "eval_freq": 512}
+    path = tmp_path / "short.yml"
+    path.write_text(yaml.safe_dump(hp))
+    out = tmp_path / "run"
+    r = run_train("--algo", "ppo", "--env", ENV, "--timesteps", "512", "--hyperparams", str(path), "--out", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = list(csv.DictReader((out / "progress.csv").open()))
+    lengths = [float(row["rollout/ep_len_mean"]) for row in rows if row.get("rollout/ep_len_mean")]
+    assert lengths and max(lengths) <= 16
+    held_out = [float(row["eval/mean_ep_length"]) for row in rows if row.get("eval/mean_ep_length")]
+    assert held_out and min(held_out) > 16
+    assert yaml.safe_load((out / "config.yml").read_text())["train_episode_steps"] == 16
+    # a resume with another episode length is refused, naming the setting
+    hp["default"]["train_episode_steps"] = 32
+    path.write_text(yaml.safe_dump(hp))
+    r = run_train(
+        "--algo", "ppo", "--env", ENV, "--timesteps", "1024", "--hyperparams", str(path), "--out", str(out), "--resume"
+    )
+    assert r.returncode != 0 and "train_episode_steps" in r.stderr
+    for bad in (0, 2.5, True):
+        hp["default"]["train_episode_steps"] = bad
+        path.write_text(yaml.safe_dump(hp))
+        r = run_train("--algo", "ppo", "--env", ENV, "--hyperparams", str(path), "--out", str(tmp_path / f"x{bad}"))
+        assert r.returncode != 0 and "train_episode_steps must be an integer" in r.stderr

@@ -98,6 +98,10 @@ def test_to_zoo_names_the_privileged_critic_policy_and_the_hidden_columns():
     assert zoo_hp["policy"] == PRIVILEGED_CRITIC
     assert zoo_hp["policy_kwargs"] == "dict(net_arch=[64, 64], actor_hidden=[0, 1, 2])"
     assert hp["policy"] == "MlpPolicy"  # the caller's recipe is left as it was
+    # the shorter training episodes become gym.make's max_episode_steps in the training env's kwargs
+    assert to_zoo(hp | {"train_episode_steps": 500}, "ppo", "rwvtol/Hexacopter-Hover-v1")["env_kwargs"] == {
+        "integral_observation": True, "position_error_limit": 0.5, "max_episode_steps": 500
+    }  # fmt: skip
     with pytest.raises(ValueError, match="env id"):
         to_zoo(hp, "ppo")
 
