@@ -312,6 +312,8 @@ def _training_section(run: Run) -> list[str]:
         lines.append(f"| `{key}` | `{json.dumps(value)}` |")
     if cfg.get("curriculum"):
         lines.append(f"| curriculum | `{json.dumps(cfg['curriculum'])}` |")
+    if cfg.get("train_episode_steps"):
+        lines.append(f"| training episodes (`train_episode_steps`) | {cfg['train_episode_steps']} control steps |")
     selection = run.path / "selection.json"
     if cfg.get("select_best") and selection.is_file():
         record = json.loads(selection.read_text())

@@ -317,6 +317,7 @@ def test_train_episode_steps_shortens_the_training_episodes_only(tmp_path):
     held_out = [float(row["eval/mean_ep_length"]) for row in rows if row.get("eval/mean_ep_length")]
     assert held_out and min(held_out) > 16
     assert yaml.safe_load((out / "config.yml").read_text())["train_episode_steps"] == 16
+    assert "| training episodes (`train_episode_steps`) | 16 control steps |" in (out / "README.md").read_text()
     # a resume with another episode length is refused, naming the setting
     hp["default"]["train_episode_steps"] = 32
     path.write_text(yaml.safe_dump(hp))
