@@ -75,8 +75,8 @@ def on_training_step(monkeypatch, call, action):
     """Run ``action()`` before the ``call``-th step of the training env (not of the evaluation env)."""
     make = training._make_env
 
-    def patched(cfg, n_envs, seed):
-        venv = make(cfg, n_envs, seed)
+    def patched(cfg, n_envs, seed, *args, **kwargs):
+        venv = make(cfg, n_envs, seed, *args, **kwargs)
         if n_envs == cfg.n_envs:
             calls, step_wait = itertools.count(1), venv.step_wait
 
