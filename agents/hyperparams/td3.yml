@@ -89,10 +89,10 @@ rwvtol/Helicopter-Hover-v0:
   # 5 s training episodes (train_episode_steps: 500, session 19; the held-out evaluations keep 10 s), 20 evaluation
   # episodes a seed (seeds 10000..): on top of the saturated-error recipe at 300k steps, seeds 0-3, success 100 % on
   # each but 9.1 / 4.9 / 9.9 / 4.4 cm and 0.008 / 0.009 / 0.095 / 0.061 rad, strict 0 %, and on the benchmark's 20
-  # episodes 100 / 100 / 85 / 95 % with 0 / 0 / 10 / 5 % crashes; on this 600k recipe, seeds 2-4: success 100 % on
-  # each (the shipped seeds 100 / 70 / 100 %), 6.7 / 6.4 / 4.1 cm (4.2 / 2.2 / 5.6), strict 0 % (0 / 45 / 0), and
-  # 98 / 100 / 100 % on 100 fresh episodes (99 / 65 / 100). More reliable, less precise; seeds 0-1 not run: a lead,
-  # not yet the recipe (docs/learning.md).
+  # episodes 100 / 100 / 85 / 95 % with 0 / 0 / 10 / 5 % crashes; on this 600k recipe, seeds 0-4: success 100 % on
+  # each (the shipped seeds 100 / 100 / 100 / 70 / 100 %), 4.3 / 5.0 / 6.7 / 6.4 / 4.1 cm (4.4 / 1.4 / 4.2 / 2.2 /
+  # 5.6), strict 0 % on each (0 / 100 / 0 / 45 / 0), 100 % on each seed on the benchmark's 20 episodes. More
+  # reliable, less precise: recorded, not yet the recipe (docs/learning.md).
   n_timesteps: 600000
   curriculum: {start: 0.1, until: 0.25}
   gradient_steps: 8
