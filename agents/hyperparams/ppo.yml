@@ -207,6 +207,15 @@ rwvtol/TiltQuad-Hover-v0:
   # 5 %); its 20 episodes a seed move the medians by a few millimetres. The rates weight 0.2 instead, seeds 1 / 2 / 3,
   # the same 100 episodes: crashes 5 / 0 / 0 %, success 94 / 95 / 98 %, but strict 40 / 25 / 12 %, 2.03 / 2.15 / 2.87
   # cm and 0.015 / 0.026 / 0.018 rad: fewer crashes for less precision, as the smoothness weight did.
+  # Since 2026-12-21 (session 20) the actor's position error saturates at 0.25 m (from 0.5). Why: those agents
+  # converged slowly near the pose (median error at 4 / 10 s: 3.0-5.3 / 1.6-2.1 cm on seeds 0, 1, 3, 4 and 4.9 /
+  # 2.05 cm on seed 2, still falling 0.13-0.36 cm/s at the end); the saturated block's observation std was
+  # 0.17-0.18 m, and at 0.25 m it is 0.08-0.10 m, so a centimetre is twice the normalised input (seed 2). On the
+  # same 100 episodes, all five seeds: success 100 / 100 / 99 / 99 / 99 %, strict 50 / 76 / 58 / 90 / 84 %, crashes
+  # 0 / 0 / 1 / 0 / 1 %, 1.69 / 1.35 / 1.47 / 1.04 / 1.16 cm, 0.011 / 0.008 / 0.011 / 0.008 / 0.007 rad: every seed
+  # within 2 cm and 0.02 rad; the median error at 4 s 3.4 / 2.2 / 3.0 / 1.6 / 1.9 cm. About 11 minutes a run, two
+  # sharing the cores. A narrower kernel instead (precision_scale 30, seed 2): 85 % success, strict 5 %, 3.6 cm,
+  # 0.042 rad; not kept.
   <<: *precise_hover
   n_timesteps: 4500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89, final_learning_rate: 0.0001}
@@ -215,7 +224,7 @@ rwvtol/TiltQuad-Hover-v0:
   env_kwargs:
     reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0, tilt: 0.2, rates: 0.1}
     integral_observation: true
-    position_error_limit: 0.5
+    position_error_limit: 0.25
 rwvtol/Hexacopter-Track-v1: &precise_track
   # The precise hover recipe on the tracking tasks, with the position-error integral in the observation and a
   # 128-128 net over 5M steps. The plain recipe (the helicopter's, below) left one to three of five seeds per

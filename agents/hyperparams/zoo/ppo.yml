@@ -86,7 +86,7 @@ rwvtol/TiltQuad-Hover-v0:
   use_sde: true
   sde_sample_freq: 8
   callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {final: 0.1, final_from: 0.89, final_learning_rate: 0.0001, start: 0.1, until: 0.25}}]
-  env_kwargs: {integral_observation: true, position_error_limit: 0.5, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0, rates: 0.1, tilt: 0.2}}
+  env_kwargs: {integral_observation: true, position_error_limit: 0.25, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0, rates: 0.1, tilt: 0.2}}
 rwvtol/TiltQuad-Track-v0:
   n_envs: 32
   n_timesteps: 5000000

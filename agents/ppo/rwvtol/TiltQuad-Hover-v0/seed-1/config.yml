@@ -8,7 +8,7 @@ env_kwargs:
     tilt: 0.2
     rates: 0.1
   integral_observation: true
-  position_error_limit: 0.5
+  position_error_limit: 0.25
 seed: 1
 n_envs: 32
 timesteps: 4500000
@@ -19,6 +19,7 @@ normalize:
 action_noise: null
 policy: MlpPolicy
 frame_stack: 1
+train_episode_steps: null
 hyperparams:
   n_steps: 128
   batch_size: 1024
