@@ -215,7 +215,10 @@ rwvtol/TiltQuad-Hover-v0:
   # 0 / 0 / 1 / 0 / 1 %, 1.69 / 1.35 / 1.47 / 1.04 / 1.16 cm, 0.011 / 0.008 / 0.011 / 0.008 / 0.007 rad: every seed
   # within 2 cm and 0.02 rad; the median error at 4 s 3.4 / 2.2 / 3.0 / 1.6 / 1.9 cm. About 11 minutes a run, two
   # sharing the cores. A narrower kernel instead (precision_scale 30, seed 2): 85 % success, strict 5 %, 3.6 cm,
-  # 0.042 rad; not kept.
+  # 0.042 rad; not kept. Saturating at 0.125 m (seeds 0-2, the same 100 episodes): 100 % success each, strict 72 /
+  # 83 / 83 %, 0.94 / 0.87 / 1.01 cm, 0.013 / 0.008 / 0.010 rad, but a median RMS error of 0.249 / 0.265 / 0.243 m
+  # (0.234 / 0.227 / 0.244 at 0.25 m; on the README's 20 episodes 0.330 / 0.347 / 0.289 m against 0.28-0.31): the
+  # actor then acts from 12.5 cm on as if it were 12.5 cm off, so the approach slows; not kept (seeds 3 and 4 not run).
   <<: *precise_hover
   n_timesteps: 4500000
   curriculum: {start: 0.1, until: 0.25, final: 0.1, final_from: 0.89, final_learning_rate: 0.0001}
