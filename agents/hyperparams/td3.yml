@@ -93,6 +93,13 @@ rwvtol/Helicopter-Hover-v0:
   # each (the shipped seeds 100 / 100 / 100 / 70 / 100 %), 4.3 / 5.0 / 6.7 / 6.4 / 4.1 cm (4.4 / 1.4 / 4.2 / 2.2 /
   # 5.6), strict 0 % on each (0 / 100 / 0 / 45 / 0), 100 % on each seed on the benchmark's 20 episodes. More
   # reliable, less precise: recorded, not yet the recipe (docs/learning.md).
+  # The 300k-step variant above (saturated error, 5 s training episodes) with the error saturated at 0.25 m
+  # instead of 0.5 m (what made PPO's tilted hover precise; session 20), seeds 2 and 3: 0 / 5 % success on the
+  # benchmark's 20 episodes, 13 / 29 cm, RMS 0.54 / 0.47 m (at 0.5 m: 85 / 95 %): the slower approach costs TD3
+  # the hover within 300k steps; not kept. 5 s episodes at 0.5 m, seed 4 (session 20): 100 % on its evaluation
+  # episodes (4.0 cm), 95 % on the benchmark's (5 % crashes). 3 s episodes (train_episode_steps: 300) at 0.5 m,
+  # seeds 2 / 3 / 4 on the benchmark's 20 episodes: 100 / 0 / 80 % success (crashes 0 / 35 / 20 %), 6.3 / 14.4 / 2.1
+  # cm: seed 2 fixed (85 % at 5 s), seed 3 lost; not kept (seeds 0 and 1 stopped unfinished).
   n_timesteps: 600000
   curriculum: {start: 0.1, until: 0.25}
   gradient_steps: 8
