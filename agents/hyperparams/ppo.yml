@@ -208,7 +208,7 @@ rwvtol/TiltQuad-Hover-v0:
   # the same 100 episodes: crashes 5 / 0 / 0 %, success 94 / 95 / 98 %, but strict 40 / 25 / 12 %, 2.03 / 2.15 / 2.87
   # cm and 0.015 / 0.026 / 0.018 rad: fewer crashes for less precision, as the smoothness weight did.
   # Since 2026-12-21 (session 20) the actor's position error saturates at 0.25 m (from 0.5). Why: those agents
-  # converged slowly near the pose (median error at 4 / 10 s: 3.0-5.3 / 1.6-2.1 cm on seeds 0, 1, 3, 4 and 4.9 /
+  # converged slowly near the pose (median error at 4 / 10 s: 3.0-5.3 / 1.6-1.9 cm on seeds 0, 1, 3, 4 and 4.9 /
   # 2.05 cm on seed 2, still falling 0.13-0.36 cm/s at the end); the saturated block's observation std was
   # 0.17-0.18 m, and at 0.25 m it is 0.08-0.10 m, so a centimetre is twice the normalised input (seed 2). On the
   # same 100 episodes, all five seeds: success 100 / 100 / 99 / 99 / 99 %, strict 50 / 76 / 58 / 90 / 84 %, crashes
