@@ -49,6 +49,9 @@ SEED_METRICS = (
     ("strict_success_rate", "strict success", True, True),
     ("final_position_error", "final pos", False, False),
     ("rms_position_error", "RMS pos", False, False),
+    # The chatter a real actuator would have to follow: TD3's deterministic actors act nearly bang-bang (their
+    # actions change 100-300 times as much per step as PPO's), which the error columns alone do not show.
+    ("control_smoothness", "action change", False, False),
 )
 
 
@@ -127,10 +130,13 @@ def table(results: list[dict[str, Any]], episodes: int, seed: int) -> str:
         "position errors); the cell is the interquartile mean over training seeds with its 95 % stratified-"
         "bootstrap confidence interval (rliable), and the worst seed is named with its values. The classical "
         "controllers (no training seed: `baseline` = the report's, `rival` = the fair rival with integral action "
-        "of `baselines/rivals/`) show their rates and median errors over the episodes. Errors in m.",
+        "of `baselines/rivals/`) show their rates and median errors over the episodes. Errors in m. Action change: "
+        "the mean squared change of the action (each entry in [−1, 1]) from one control step to the next, median "
+        "over episodes.",
         "",
-        "| env | policy | seeds | success | strict success | final pos | RMS pos | crashed | worst seed |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| env | policy | seeds | success | strict success | final pos | RMS pos | action change | crashed "
+        "| worst seed |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in across_seeds(results):
         env = row["env_id"].removeprefix("rwvtol/")
@@ -139,7 +145,7 @@ def table(results: list[dict[str, Any]], episodes: int, seed: int) -> str:
             lines.append(
                 f"| {env} | {row['policy']} | – | {a['success_rate']:.0%} | {a['strict_success_rate']:.0%} "
                 f"| {fmt(a['final_position_error']['median'])} | {fmt(a['rms_position_error']['median'])} "
-                f"| {a['failure_rate']:.0%} | – |"
+                f"| {fmt(a['control_smoothness']['median'])} | {a['failure_rate']:.0%} | – |"
             )
             continue
         summ = {key: SeedSummary(**{**v, "values": tuple(v["values"]), "seeds": tuple(v["seeds"])})

@@ -10,10 +10,11 @@ from rwvtol_gym import benchmark
 from rwvtol_gym.policies import AGENTS_DIR, shipped_agents
 
 
-def _record(policy, training_seed, success, strict, final, rms=0.3, failed=0.0):
+def _record(policy, training_seed, success, strict, final, rms=0.3, failed=0.0, chatter=1e-3):
     agg = {"success_rate": success, "strict_success_rate": strict, "failure_rate": failed}
     agg["final_position_error"] = {"mean": final, "median": final}
     agg["rms_position_error"] = {"mean": rms, "median": rms}
+    agg["control_smoothness"] = {"mean": chatter, "median": chatter}
     return {"env_id": "rwvtol/Hexacopter-Hover-v1", "policy": policy, "training_seed": training_seed, "aggregate": agg}
 
 
@@ -30,6 +31,16 @@ def test_agent_rows_summarise_training_seeds_and_name_the_worst():
     ppo_line = next(line for line in text.splitlines() if "| PPO |" in line)
     assert "| 5 |" in ppo_line and "4: 5% / 0% / 0.11" in ppo_line  # seed count and the worst seed
     assert "[" in ppo_line  # intervals
+
+
+def test_the_table_shows_how_much_each_policy_chatters():
+    results = [_record("baseline", None, 1.0, 1.0, 1e-6, chatter=1e-4)]
+    results += [_record("TD3", k, 1.0, 0.0, 0.03, chatter=0.2) for k in range(3)]
+    lines = benchmark.table(results, episodes=20, seed=benchmark.BENCHMARK_SEED).splitlines()
+    header = next(line for line in lines if line.startswith("| env |")).split("|")
+    column = header.index(" action change ")
+    assert next(line for line in lines if "| baseline |" in line).split("|")[column].strip() == "0.0001"
+    assert next(line for line in lines if "| TD3 |" in line).split("|")[column].strip().startswith("0.2 [0.2, 0.2]")
 
 
 def test_identical_seeds_show_a_zero_width_interval():

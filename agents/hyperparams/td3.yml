@@ -25,6 +25,17 @@
 # 0 % success, 0.33 m / 0.17 rad on the 20 evaluation episodes. Closer than TD3, but not a hover, and at 32 ms
 # per gradient step (TD3's 128-128 update: 6 ms, SAC's at 256-256: 25 ms, all idle with one torch thread) the
 # run took 3,850 s beside other work (not kept).
+# Session 21 (2026-12-21), TiltQuad-Hover, these defaults with one change each, seed 0, 300k steps, 20 evaluation
+# episodes (seeds 10000..), all 0 % success: action noise 0.03 with target-policy noise 0.05 (clip 0.1), 1.19 m /
+# 0.48 rad, 20 % crashes; the same with PPO's tilt and rate weights (tilt 0.2, rates 0.1), 0.79 m / 0.30 rad, 30 %;
+# effort weight 0.2 (from 0.02), 1.15 m, 20 %; effort 0.5 with smoothness 0.1, 1.03 m, 25 %; the actor's output
+# layer initialised 100 times smaller (SB3's PPO init, so the first policy flies about the trim), 1.00 m, 15 %,
+# and with it learning_starts 256 (no uniform-random warm-up), 1.23 m, 30 %. Each run about 8 minutes, two sharing.
+# What they share: the training episodes end after 15-60 steps for the first 20k steps, shorter than the trim action
+# flown open loop (a median of 478 steps at the curriculum's start, scale 0.1; 185 at full scale; 64 episodes), and
+# reach 600-850 steps only at 170-240k, so most of the budget goes to staying up. The first run's policy at 300k holds
+# its propellers tilted against each other (e.g. -0.65 / +0.60 / +0.53 / -0.51 rad) and its rotor actions change by
+# 0.46-1.33 a step on average.
 # On Hexacopter-Hover the recipe runs 600k steps (below): the same settings to 600k steps (curriculum until 0.25)
 # took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to 100 % strict, 1.2 and
 # 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the way swing (seed 1:
