@@ -88,7 +88,9 @@ ALGO_KWARGS = {
     | {"target_entropy", "use_sde", "sde_sample_freq"},
     "td3": _COMMON
     | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "policy_delay"}
-    | {"n_steps", "target_policy_noise", "target_noise_clip"},
+    | {"n_steps", "target_policy_noise", "target_noise_clip"}
+    # CAPS's smooth-action terms in the actor loss (rwvtol_gym.smooth_td3.SmoothTD3)
+    | {"action_smoothness"},
     "tqc": _COMMON
     | {"buffer_size", "learning_starts", "batch_size", "tau", "train_freq", "gradient_steps", "ent_coef"}
     | {"target_entropy", "top_quantiles_to_drop_per_net", "use_sde", "sde_sample_freq", "n_steps"},
@@ -810,6 +812,12 @@ def train(cfg: TrainConfig) -> Path:
     if cfg.env_id not in gym.registry:
         raise ValueError(f"unknown env id {cfg.env_id!r}; registered rwvtol ids: {list(rwvtol_gym.ENV_IDS)}")
     Algo = algo_class(cfg.algo)
+    if "action_smoothness" in cfg.hyperparams:
+        if cfg.algo != "td3":
+            raise ValueError(f"action_smoothness (CAPS) needs algo td3, got {cfg.algo!r}")
+        from rwvtol_gym.smooth_td3 import SmoothTD3  # TD3 with the CAPS terms in its actor loss
+
+        Algo = SmoothTD3
     import torch
 
     torch.set_num_threads(max(1, cfg.threads))

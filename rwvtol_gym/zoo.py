@@ -18,7 +18,8 @@ has no ``--gym-packages`` option, so run directly it cannot find them)::
 
 What does not carry over: the recipes' ``eval_freq`` and ``checkpoint_freq`` are the zoo's ``--eval-freq`` and
 ``--save-freq`` flags, not config keys, so they are left out, and ``select_best`` has no counterpart (the zoo
-saves its own ``best_model.zip``, by mean return, beside the last model); the zoo builds its training env from
+saves its own ``best_model.zip``, by mean return, beside the last model), nor has TD3's ``action_smoothness``
+(the zoo's TD3 has no CAPS terms, so the exported config trains plain TD3); the zoo builds its training env from
 ``gym.make`` copies (``DummyVecEnv``), not the batched env of :mod:`rwvtol_gym.training`, so it trains slower,
 on the same dynamics. ``enjoy`` makes its env with the config's ``env_kwargs`` (reward weights, disturbances);
 ``record_video`` only with those of its own ``--env-kwargs`` flag, and the evaluation env of ``-optimize`` only
@@ -52,7 +53,8 @@ HYPERPARAMS_DIR = ROOT / "agents" / "hyperparams"
 ZOO_DIR = HYPERPARAMS_DIR / "zoo"
 # Recipe keys with no zoo config counterpart (see the module docstring).
 # select_best has none: the zoo keeps its own best_model.zip (by mean return) beside the last model.
-DROPPED = ("eval_freq", "checkpoint_freq", "select_best")
+# action_smoothness has none: the zoo's TD3 has no CAPS terms (rwvtol_gym.smooth_td3), so it trains plain TD3.
+DROPPED = ("eval_freq", "checkpoint_freq", "select_best", "action_smoothness")
 # The zoo imports a policy given by its dotted path.
 PRIVILEGED_CRITIC = "rwvtol_gym.actor_critic.PrivilegedCriticPolicy"
 

@@ -71,6 +71,7 @@ def test_to_zoo_conversions():
             "action_noise": {"type": "normal", "sigma": 0.1},
             "curriculum": {"start": 0.1, "until": 0.25},
             "eval_freq": 1000,
+            "action_smoothness": {"temporal": 1.0},  # the zoo's TD3 has no CAPS terms: dropped
             "n_envs": 4,
         },
         "td3",

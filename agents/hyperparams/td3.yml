@@ -111,6 +111,19 @@ rwvtol/Helicopter-Hover-v0:
   # episodes (4.0 cm), 95 % on the benchmark's (5 % crashes). 3 s episodes (train_episode_steps: 300) at 0.5 m,
   # seeds 2 / 3 / 4 on the benchmark's 20 episodes: 100 / 0 / 80 % success (crashes 0 / 35 / 20 %), 6.3 / 14.4 / 2.1
   # cm: seed 2 fixed (85 % at 5 s), seed 3 lost; not kept (seeds 0 and 1 stopped unfinished).
-  n_timesteps: 600000
-  curriculum: {start: 0.1, until: 0.25}
+  # Since session 21: the 300k variant above (saturated error at 0.5 m, 5 s training episodes), held-out snapshots
+  # every 25k steps on 32 episodes (was 50k / 16), and CAPS's smooth-action terms in the actor's loss
+  # (action_smoothness, rwvtol_gym/smooth_td3.py). Without CAPS, seeds 2 and 3 of this variant reached 85 / 95 %
+  # (strict 0 %, 9.9 / 4.4 cm, 10 / 5 % crashes) on the benchmark's 20 episodes: the finer selection alone changed
+  # nothing. With it (a prototype of the same update): 95 / 100 %, strict 95 / 95 %, 1.96 / 1.50 cm, 0.015 / 0.014
+  # rad, and an action change per step of 8.5e-4 against plain TD3's 0.06-0.21.
+  n_timesteps: 300000
+  curriculum: {start: 0.1, until: 0.5}
+  env_kwargs:
+    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
+    position_error_limit: 0.5
+  train_episode_steps: 500
   gradient_steps: 8
+  eval_freq: 25000
+  select_best: {episodes: 32}
+  action_smoothness: {temporal: 1.0, spatial: 1.0, sigma: 0.05}
