@@ -1,7 +1,7 @@
 """TD3 with smooth actions: CAPS's temporal and spatial regularisers in the actor loss.
 
-SB3's TD3 actors on these envs fly nearly bang-bang: on the benchmark's Helicopter-Hover and Hexacopter-Hover
-episodes the mean squared change of their action per control step is 0.15-0.17, against PPO's 5e-4 to 8e-4.
+SB3's TD3 actors on these envs fly nearly bang-bang: on the benchmark's Hexacopter-Hover episodes the mean squared
+change of their action per control step is 0.15 (0.17 on Helicopter-Hover before this), against PPO's 5e-4 to 8e-4.
 The critic's gradient pushes a deterministic actor towards the action bounds, and nothing in its loss says that
 neighbouring states should get neighbouring actions. CAPS (Mysore et al., "Regularizing Action Policies for
 Smooth Control with Reinforcement Learning", ICRA 2021) says it in the loss:
@@ -10,8 +10,8 @@ Smooth Control with Reinforcement Learning", ICRA 2021) says it in the loss:
 
 with s' the next observation of the replayed transition (``n_steps`` ahead with n-step returns) and s the
 normalised observation (VecNormalize's units, so one σ fits every block). On Helicopter-Hover at 300k steps
-(λ_T = λ_S = 1, σ = 0.05; see ``agents/hyperparams/td3.yml``) the actions change 200 times less per step,
-and the policies hover within 2 cm where plain TD3's were 4-10 cm off.
+(λ_T = λ_S = 1, σ = 0.05; see ``agents/hyperparams/td3.yml``) the actions change 200 times less per step, and the
+five training seeds hover 1.2-2.7 cm off (median final error) where plain TD3 with the same settings was 4-10 cm off.
 """
 
 from __future__ import annotations

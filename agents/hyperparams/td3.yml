@@ -8,9 +8,9 @@
 # - 3-step returns (n_steps: 3, SB3's NStepReplayBuffer): 100 % success at 200k steps, 2.3 cm / 0.003 rad at
 #   300k, in about 390 s of training. Value information travels three steps per backup instead of one,
 #   which is what a low update-to-data ratio lacks.
-# Over five training seeds (the README's benchmark) it hovers on every one; at 300k steps it is seed-fragile on the
-# helicopter, which therefore runs 600k (below), and it does not learn TiltQuad-Hover in 300k steps (0 %, 1.1-1.8 m
-# at 4 or 8 gradient steps).
+# Over five training seeds (the README's benchmark) it hovers on every one; at 300k steps it was seed-fragile on the
+# helicopter, which now adds CAPS's smooth-action terms and two more changes (below), and it does not learn
+# TiltQuad-Hover in 300k steps (0 %, 1.1-1.8 m at 4 or 8 gradient steps).
 # On TiltQuad-Hover the tilt-rate actions integrate into the tilt angles, so a biased actor output drifts the
 # tilts; a prototype that made the tilt actions angle commands through a servo (tilt rate (α_cmd − α)/0.05 s,
 # clipped) did not help: 0 % success, 1.1 m / 0.27 rad after 300k steps (not kept). Nor did the position-error
@@ -100,10 +100,10 @@ rwvtol/Helicopter-Hover-v0:
   # 5 s training episodes (train_episode_steps: 500, session 19; the held-out evaluations keep 10 s), 20 evaluation
   # episodes a seed (seeds 10000..): on top of the saturated-error recipe at 300k steps, seeds 0-3, success 100 % on
   # each but 9.1 / 4.9 / 9.9 / 4.4 cm and 0.008 / 0.009 / 0.095 / 0.061 rad, strict 0 %, and on the benchmark's 20
-  # episodes 100 / 100 / 85 / 95 % with 0 / 0 / 10 / 5 % crashes; on this 600k recipe, seeds 0-4: success 100 % on
-  # each (the shipped seeds 100 / 100 / 100 / 70 / 100 %), 4.3 / 5.0 / 6.7 / 6.4 / 4.1 cm (4.4 / 1.4 / 4.2 / 2.2 /
-  # 5.6), strict 0 % on each (0 / 100 / 0 / 45 / 0), 100 % on each seed on the benchmark's 20 episodes. More
-  # reliable, less precise: recorded, not yet the recipe (docs/learning.md).
+  # episodes 100 / 100 / 85 / 95 % with 0 / 0 / 10 / 5 % crashes; on the 600k recipe then shipped, seeds 0-4:
+  # success 100 % on each (its shipped seeds 100 / 100 / 100 / 70 / 100 %), 4.3 / 5.0 / 6.7 / 6.4 / 4.1 cm (4.4 /
+  # 1.4 / 4.2 / 2.2 / 5.6), strict 0 % on each (0 / 100 / 0 / 45 / 0), 100 % on each seed on the benchmark's 20
+  # episodes. More reliable, less precise: recorded, not kept (docs/learning.md).
   # The 300k-step variant above (saturated error, 5 s training episodes) with the error saturated at 0.25 m
   # instead of 0.5 m (what made PPO's tilted hover precise; session 20), seeds 2 and 3: 0 / 5 % success on the
   # benchmark's 20 episodes, 13 / 29 cm, RMS 0.54 / 0.47 m (at 0.5 m: 85 / 95 %): the slower approach costs TD3
@@ -117,6 +117,12 @@ rwvtol/Helicopter-Hover-v0:
   # (strict 0 %, 9.9 / 4.4 cm, 10 / 5 % crashes) on the benchmark's 20 episodes: the finer selection alone changed
   # nothing. With it (a prototype of the same update): 95 / 100 %, strict 95 / 95 %, 1.96 / 1.50 cm, 0.015 / 0.014
   # rad, and an action change per step of 8.5e-4 against plain TD3's 0.06-0.21.
+  # This recipe, seeds 0-4, retrained with train.py and shipped (session 22, 2026-12-22; about 15 minutes a run
+  # with two sharing the cores): on the 20 evaluation episodes (seeds 10000..) success 100 / 95 / 100 / 100 / 100 %,
+  # strict 0 / 0 / 100 / 100 / 100 %, median final errors 2.71 / 2.20 / 1.96 / 1.50 / 1.19 cm, 0.009-0.017 rad;
+  # seeds 2 and 3 repeat the prototype's figures. On the benchmark's episodes: success 100 % [97 %, 100 %], strict
+  # 63 % [0 %, 98 %], 1.9 cm [1.3, 2.5], RMS 0.287 m, action change 8.7e-4 (the 600k-step agents before it: 97 %,
+  # 8 %, 3.8 cm, 0.286 m, 0.17).
   n_timesteps: 300000
   curriculum: {start: 0.1, until: 0.5}
   env_kwargs:

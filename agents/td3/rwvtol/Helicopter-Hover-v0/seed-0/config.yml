@@ -5,9 +5,10 @@ env_kwargs:
     precision: 0.5
     precision_scale: 10.0
     attitude: 1.0
+  position_error_limit: 0.5
 seed: 0
 n_envs: 16
-timesteps: 600000
+timesteps: 300000
 normalize:
   norm_obs: true
   norm_reward: false
@@ -17,6 +18,7 @@ action_noise:
   sigma: 0.1
 policy: MlpPolicy
 frame_stack: 1
+train_episode_steps: 500
 hyperparams:
   learning_rate: 0.001
   buffer_size: 300000
@@ -31,9 +33,13 @@ hyperparams:
     net_arch:
     - 128
     - 128
+  action_smoothness:
+    temporal: 1.0
+    spatial: 1.0
+    sigma: 0.05
 curriculum:
   start: 0.1
-  until: 0.25
+  until: 0.5
 select_best:
-  episodes: 16
-  eval_freq: 50000
+  episodes: 32
+  eval_freq: 25000
