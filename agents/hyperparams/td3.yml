@@ -36,6 +36,10 @@
 # reach 600-850 steps only at 170-240k, so most of the budget goes to staying up. The first run's policy at 300k holds
 # its propellers tilted against each other (e.g. -0.65 / +0.60 / +0.53 / -0.51 rad) and its rotor actions change by
 # 0.46-1.33 a step on average.
+# Session 22: CAPS's smooth-action terms (action_smoothness as on Helicopter-Hover, below) on these defaults, held-out
+# snapshots every 25k steps on 32 episodes, seed 0: 0 % success, 0.85 m / 0.24 rad, 15 % crashes; the actions stop
+# chattering (action change 5.6e-4 a step) but the tilted hover is not learned. With the helicopter's other changes
+# too (saturated error, 5 s episodes, 8 gradient steps) it stayed up 387 of 1,000 held-out steps at 150k; stopped.
 # On Hexacopter-Hover the recipe runs 600k steps (below): the same settings to 600k steps (curriculum until 0.25)
 # took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to 100 % strict, 1.2 and
 # 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the way swing (seed 1:
