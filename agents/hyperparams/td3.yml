@@ -76,8 +76,8 @@ rwvtol/Hexacopter-Hover-v1:
   # 4.3 / 6.7 / 4.3 cm, 0.056 / 0.082 / 0.020 / 0.005 / 0.017 rad: no precision gain at 300k; not kept.
   # Session 22, 300k steps, 20 evaluation episodes each: CAPS alone (action_smoothness as on Helicopter-Hover,
   # curriculum until 0.5, snapshots every 25k on 32 episodes), seeds 0 / 1: 100 / 5 % success, 5.9 / 16.8 cm; the
-  # whole Helicopter-Hover recipe, seeds 0 / 1: 100 / 100 %, strict 0 / 100 %, 3.0 / 1.96 cm, 0.006 / 0.013 rad (a
-  # lead, not yet five seeds); that with integral_observation, seed 0: 95 %, 5.8 cm. Not kept.
+  # whole Helicopter-Hover recipe, seeds 0-3: 100 % each, strict 0 / 100 / 0 / 100 %, 3.0 / 1.96 / 2.56 / 1.13 cm,
+  # 0.006-0.015 rad (a lead; seed 4 untried); that with integral_observation, seed 0: 95 %, 5.8 cm. Not kept.
   n_timesteps: 600000
   curriculum: {start: 0.1, until: 0.25}
 rwvtol/Helicopter-Hover-v0:
