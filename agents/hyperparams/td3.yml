@@ -125,7 +125,7 @@ rwvtol/Helicopter-Hover-v0:
   # (strict 0 %, 9.9 / 4.4 cm, 10 / 5 % crashes) on the benchmark's 20 episodes: the finer selection alone changed
   # nothing. With it (a prototype of the same update): 95 / 100 %, strict 95 / 95 %, 1.96 / 1.50 cm, 0.015 / 0.014
   # rad, and an action change per step of 8.5e-4 against plain TD3's 0.06-0.21.
-  # This recipe, seeds 0-4, retrained with train.py and shipped (session 22, 2026-12-22; about 15 minutes a run
+  # This recipe, seeds 0-4, retrained with train.py and shipped (session 22, 2026-12-22; 15-18 minutes a run
   # with two sharing the cores): on the 20 evaluation episodes (seeds 10000..) success 100 / 95 / 100 / 100 / 100 %,
   # strict 0 / 0 / 100 / 100 / 100 %, median final errors 2.71 / 2.20 / 1.96 / 1.50 / 1.19 cm, 0.009-0.017 rad;
   # seeds 2 and 3 repeat the prototype's figures. On the benchmark's episodes: success 100 % [97 %, 100 %], strict
