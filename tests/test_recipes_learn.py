@@ -5,7 +5,8 @@ reward, curriculum, n-step returns, observation history, randomised physics) wit
 and check that the agent's deterministic return on fixed harness episodes, on the env of its recipe, beats
 uniformly random actions on the same episodes. Measured (returns over the 8 episodes below; the TD3, SAC and
 PPO-DR times with three or four training runs sharing the machine): PPO after 100k steps -26.9 (random
-actions -40.3; 18 s of training), TD3 after 50k steps -26.8 (-40.3; 75 s), SAC after 50k steps -18.2 (-40.3;
+actions -40.3; 18 s of training), TD3 after 50k steps -25.7 (-40.3; 357 s beside three other runs: its recipe
+takes 8 gradient steps per batched step and CAPS's smooth-action terms), SAC after 50k steps -18.2 (-40.3;
 115 s), PPO-DR after 100k steps -27.6 (-40.6 on its randomised episodes; 17 s), TD3-DR after 100k steps -0.2
 (-40.6; about 4 minutes beside two training runs; after 50k steps it was still at -38.5, so it runs twice
 TD3's budget). An agent that learned nothing stays at or below the random level.

@@ -9,8 +9,8 @@
 #   300k, in about 390 s of training. Value information travels three steps per backup instead of one,
 #   which is what a low update-to-data ratio lacks.
 # Over five training seeds (the README's benchmark) it hovers on every one; at 300k steps it was seed-fragile on the
-# helicopter, which now adds CAPS's smooth-action terms and two more changes (below), and it does not learn
-# TiltQuad-Hover in 300k steps (0 %, 1.1-1.8 m at 4 or 8 gradient steps).
+# helicopter and imprecise on the hexacopter, which now add CAPS's smooth-action terms and more changes (below); it
+# does not learn TiltQuad-Hover in 300k steps (0 %, 1.1-1.8 m at 4 or 8 gradient steps).
 # On TiltQuad-Hover the tilt-rate actions integrate into the tilt angles, so a biased actor output drifts the
 # tilts; a prototype that made the tilt actions angle commands through a servo (tilt rate (α_cmd − α)/0.05 s,
 # clipped) did not help: 0 % success, 1.1 m / 0.27 rad after 300k steps (not kept). Nor did the position-error
@@ -40,10 +40,11 @@
 # snapshots every 25k steps on 32 episodes, seed 0: 0 % success, 0.85 m / 0.24 rad, 15 % crashes; the actions stop
 # chattering (action change 5.6e-4 a step) but the tilted hover is not learned. With the helicopter's other changes
 # too (saturated error, 5 s episodes, 8 gradient steps) it stayed up 387 of 1,000 held-out steps at 150k; stopped.
-# On Hexacopter-Hover the recipe runs 600k steps (below): the same settings to 600k steps (curriculum until 0.25)
-# took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to 100 % strict, 1.2 and
-# 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the way swing (seed 1:
-# 69 % success at 450k, 0 % at 500k), so select_best matters.
+# On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
+# (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
+# 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
+# way swing (seed 1: 69 % success at 450k, 0 % at 500k), so select_best matters. Both Hover envs now train 300k
+# steps with the smooth-action terms (&caps_hover).
 # The reward's precision kernel, attitude weight 1.0 and the initial-state curriculum are those of ppo.yml's
 # precise hover recipe.
 default:
@@ -78,8 +79,26 @@ rwvtol/Hexacopter-Hover-v1:
   # curriculum until 0.5, snapshots every 25k on 32 episodes), seeds 0 / 1: 100 / 5 % success, 5.9 / 16.8 cm; the
   # whole Helicopter-Hover recipe, seeds 0-3: 100 % each, strict 0 / 100 / 0 / 100 %, 3.0 / 1.96 / 2.56 / 1.13 cm,
   # 0.006-0.015 rad (a lead; seed 4 untried); that with integral_observation, seed 0: 95 %, 5.8 cm. Not kept.
-  n_timesteps: 600000
-  curriculum: {start: 0.1, until: 0.25}
+  # Session 23 (2026-12-22), on that lead: the error saturated at 0.25 m instead (seeds 0 / 2: 2.04 / 2.79 cm,
+  # strict 15 / 0 %). The steady offset of a snapshot is the same in every episode (seed 0: -1.2 / -1.4 / -0.8 cm
+  # in x / y / z, 0.05 cm spread over 16 episodes) but wanders between snapshots (seed 0: 2.0 cm at 225k, 4.1 cm
+  # at 275k). A precision phase as PPO's (the last 20 % of the steps from near the hover, scale 0.1, at a held
+  # learning rate of 1e-4) gave the selection snapshots near the hover to choose from: the recipe below, 300k
+  # steps, seeds 0-4, 20 evaluation episodes each (seeds 10000..): success 100 % and strict 100 % on each,
+  # median final errors 0.50 / 1.77 / 0.41 / 1.16 / 0.89 cm, 0.0008-0.0145 rad, action change 8.8e-4 to 1.0e-3
+  # a step (the 600k-step agents before it: 0.6-1.7 cm, action change 0.147); snapshots from 250k-300k steps;
+  # 1,073-1,172 s a run with two sharing the cores. The 600k-step recipe before it: n_timesteps 600000,
+  # curriculum {start: 0.1, until: 0.25}, the defaults otherwise.
+  <<: &caps_hover
+    train_episode_steps: 500
+    gradient_steps: 8
+    eval_freq: 25000
+    select_best: {episodes: 32}
+    action_smoothness: {temporal: 1.0, spatial: 1.0, sigma: 0.05}
+  curriculum: {start: 0.1, until: 0.5, final: 0.1, final_from: 0.8, final_learning_rate: 0.0001}
+  env_kwargs:
+    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
+    position_error_limit: 0.25
 rwvtol/Helicopter-Hover-v0:
   # The helicopter learns more slowly (its tail rotor sets the yaw): with 4 gradient steps per batched step
   # seed 0 ended 17.8 cm / 0.128 rad off (a 0.145 rad yaw offset), 0 % success, 5 % crashes; with 8 (UTD 0.5)
@@ -131,13 +150,8 @@ rwvtol/Helicopter-Hover-v0:
   # seeds 2 and 3 repeat the prototype's figures. On the benchmark's episodes: success 100 % [97 %, 100 %], strict
   # 63 % [0 %, 98 %], 1.9 cm [1.3, 2.5], RMS 0.287 m, action change 8.7e-4 (the 600k-step agents before it: 97 %,
   # 8 %, 3.8 cm, 0.286 m, 0.17).
-  n_timesteps: 300000
+  <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5}
   env_kwargs:
     reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
     position_error_limit: 0.5
-  train_episode_steps: 500
-  gradient_steps: 8
-  eval_freq: 25000
-  select_best: {episodes: 32}
-  action_smoothness: {temporal: 1.0, spatial: 1.0, sigma: 0.05}

@@ -1,39 +1,48 @@
 algo: td3
 env_id: rwvtol/Hexacopter-Hover-v1
 env_kwargs:
+  position_error_limit: 0.25
   reward_weights:
+    attitude: 1.0
     precision: 0.5
     precision_scale: 10.0
-    attitude: 1.0
 seed: 4
 n_envs: 16
-timesteps: 600000
+timesteps: 300000
 normalize:
+  clip_obs: 10.0
   norm_obs: true
   norm_reward: false
-  clip_obs: 10.0
 action_noise:
-  type: normal
   sigma: 0.1
+  type: normal
 policy: MlpPolicy
 frame_stack: 1
+train_episode_steps: 500
 hyperparams:
-  learning_rate: 0.001
-  buffer_size: 300000
-  learning_starts: 5000
+  action_smoothness:
+    sigma: 0.05
+    spatial: 1.0
+    temporal: 1.0
   batch_size: 256
-  tau: 0.005
+  buffer_size: 300000
   gamma: 0.99
-  train_freq: 1
-  gradient_steps: 4
+  gradient_steps: 8
+  learning_rate: 0.001
+  learning_starts: 5000
   n_steps: 3
   policy_kwargs:
     net_arch:
     - 128
     - 128
+  tau: 0.005
+  train_freq: 1
 curriculum:
   start: 0.1
-  until: 0.25
+  until: 0.5
+  final: 0.1
+  final_from: 0.8
+  final_learning_rate: 0.0001
 select_best:
-  episodes: 16
-  eval_freq: 50000
+  episodes: 32
+  eval_freq: 25000
