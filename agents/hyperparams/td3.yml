@@ -151,9 +151,10 @@ rwvtol/Helicopter-Hover-v0:
   # 63 % [0 %, 98 %], 1.9 cm [1.3, 2.5], RMS 0.287 m, action change 8.7e-4 (the 600k-step agents before it: 97 %,
   # 8 %, 3.8 cm, 0.286 m, 0.17).
   # Session 23: this recipe with the hexacopter's precision phase (curriculum final 0.1 from 0.8, learning rate 1e-4
-  # there), seeds 0-3, 20 evaluation episodes each: success 95 / 100 / 100 / 100 %, strict 0 / 100 / 100 / 100 %,
-  # 3.68 / 0.69 / 0.62 / 1.63 cm (shipped: 2.71 / 2.20 / 1.96 / 1.50), seed 0 a steady 3.7 cm in y and 5 % crashes;
-  # 17-30 minutes a run beside other work. Seeds 1 and 2 gain, seed 0 loses: a lead, not kept (seed 4 unfinished).
+  # there), seeds 0-4, 20 evaluation episodes each: success 95 / 100 / 100 / 100 / 100 %, strict 0 / 100 / 100 / 100 /
+  # 100 %, 3.68 / 0.69 / 0.62 / 1.63 / 0.83 cm (shipped: 2.71 / 2.20 / 1.96 / 1.50 / 1.19), seed 0 a steady 3.7 cm in
+  # y and 5 % crashes; 17-30 minutes a run beside other work. Four seeds within 2 cm (shipped: three); the lead for
+  # the next shipment (benchmark and robustness tables not yet run on it), not kept yet.
   <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5}
   env_kwargs:
