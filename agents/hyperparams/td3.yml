@@ -82,8 +82,8 @@ rwvtol/Hexacopter-Hover-v1:
   # Session 23 (2026-12-22), on that lead: the error saturated at 0.25 m instead (seeds 0 / 2: 2.04 / 2.79 cm,
   # strict 15 / 0 %). The steady offset of a snapshot is the same in every episode (seed 0: -1.2 / -1.4 / -0.8 cm
   # in x / y / z, 0.05 cm spread over 16 episodes) but wanders between snapshots (seed 0: 4.6 / 2.0 / 2.5 / 3.0 /
-  # 1.3 cm at 200k-300k). A precision phase as PPO's (the last 20 % of the steps from near the hover, scale 0.1, at a held
-  # learning rate of 1e-4) gave the selection snapshots near the hover to choose from: the recipe below, 300k
+  # 1.3 cm at 200k-300k). A precision phase as PPO's (the last 20 % of the steps from near the hover, scale 0.1,
+  # at a held learning rate of 1e-4) gave the selection snapshots near the hover to choose from: the recipe below, 300k
   # steps, seeds 0-4, 20 evaluation episodes each (seeds 10000..): success 100 % and strict 100 % on each,
   # median final errors 0.50 / 1.77 / 0.41 / 1.16 / 0.89 cm, 0.0008-0.0145 rad, action change 8.8e-4 to 1.0e-3
   # a step (the 600k-step agents before it: 0.6-1.7 cm, action change 0.147); snapshots from 250k-300k steps;
