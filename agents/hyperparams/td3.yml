@@ -40,6 +40,10 @@
 # snapshots every 25k steps on 32 episodes, seed 0: 0 % success, 0.85 m / 0.24 rad, 15 % crashes; the actions stop
 # chattering (action change 5.6e-4 a step) but the tilted hover is not learned. With the helicopter's other changes
 # too (saturated error, 5 s episodes, 8 gradient steps) it stayed up 387 of 1,000 held-out steps at 150k; stopped.
+# Session 24: the CAPS run for 1M steps (buffer_size 1000000, curriculum until 0.5 of it), seed 0, 2,111 s: held-out
+# episodes last 911-1,000 steps from 700k, but the held-out error stays 0.59-1.42 m from 550k to 1M; the selected
+# snapshot (850k) flies 0 % success, 0.63 m / 0.28 rad, no crash, its tilts at or near the 60 deg stops in 7 of 16
+# episodes. Not the budget; not kept.
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
@@ -153,8 +157,20 @@ rwvtol/Helicopter-Hover-v0:
   # Session 23: this recipe with the hexacopter's precision phase (curriculum final 0.1 from 0.8, learning rate 1e-4
   # there), seeds 0-4, 20 evaluation episodes each: success 95 / 100 / 100 / 100 / 100 %, strict 0 / 100 / 100 / 100 /
   # 100 %, 3.68 / 0.69 / 0.62 / 1.63 / 0.83 cm (shipped: 2.71 / 2.20 / 1.96 / 1.50 / 1.19), seed 0 a steady 3.7 cm in
-  # y and 5 % crashes; 17-30 minutes a run beside other work. Four seeds within 2 cm (shipped: three); the lead for
-  # the next shipment (benchmark and robustness tables not yet run on it), not kept yet.
+  # y and 5 % crashes; 17-30 minutes a run beside other work. Four seeds within 2 cm (shipped: three).
+  # Retrained in session 24 (the same figures to the digit; 1,204-1,291 s a run, two sharing) and run through the
+  # benchmark's 20 episodes (seeds 50000..): success 93 % [85 %, 100 %] (shipped 100 % [97 %, 100 %]), strict 92 %
+  # [32 %, 98 %] (63 %), 1.05 cm (1.89), but 6 % of the episodes crashed (1 %), seeds 0 and 2 in 3 of 20 each (tilt
+  # limit or out of bounds after 1.5-4 s). On 100 fresh episodes a seed (60000..) crashes 9 / 7 / 8 / 7 / 2 %
+  # (the shipped seeds 0 / 4 / 2 / 4 / 0 %). select_best picks seeds 1-4's snapshots from the phase (250k-300k),
+  # seed 0's from before it (225k). Not shipped. The phase's initial-state scale, seeds 0 and 2 (the same runs up to
+  # 240k; 20 evaluation / the benchmark's 20 / 100 fresh episodes): scale 0.5 (final: 0.5), seed 0 selects the same
+  # 225k snapshot, seed 2 1.36 cm with 0 / 20 / 6 % crashes; scale 1.0 (final: 1.0, only the learning rate held at
+  # 1e-4 from 240k), seed 0 3.07 cm (strict 0 %) with 0 / 0 / 2 % crashes, seed 2 0.90 cm with 0 / 10 / 2 % (scale
+  # 0.1: 0.62 cm, 0 / 15 / 8 %; shipped seed 2: 1.96 cm, 2 % on the 100). Near-hover starts in the phase cost seed 2
+  # the far initial states; the held rate alone keeps them. Scale 1.0, seeds 1 and 3: 1.34 / 1.74 cm, crashes 0 / 0 / 1
+  # and 0 / 0 / 2 % (shipped: 2.20 / 1.50 cm, 5 / 0 / 4 and 0 / 0 / 4 %); seed 4: 1.02 cm, 0 / 0 / 2 % (shipped 1.19
+  # cm, 0 % on the 100). The lead for the next shipment (the benchmark and robustness tables to run).
   <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5}
   env_kwargs:
