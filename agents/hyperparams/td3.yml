@@ -170,9 +170,14 @@ rwvtol/Helicopter-Hover-v0:
   # 0.1: 0.62 cm, 0 / 15 / 8 %; shipped seed 2: 1.96 cm, 2 % on the 100). Near-hover starts in the phase cost seed 2
   # the far initial states; the held rate alone keeps them. Scale 1.0, seeds 1 and 3: 1.34 / 1.74 cm, crashes 0 / 0 / 1
   # and 0 / 0 / 2 % (shipped: 2.20 / 1.50 cm, 5 / 0 / 4 and 0 / 0 / 4 %); seed 4: 1.02 cm, 0 / 0 / 2 % (shipped 1.19
-  # cm, 0 % on the 100). The lead for the next shipment (the benchmark and robustness tables to run).
+  # cm, 0 % on the 100). The lead for the next shipment.
+  # Shipped in session 25 (the recipe below: scale 1.0, the learning rate held at 1e-4 over the last 20 %): seeds 0-4
+  # retrained with train.py, the same figures to the digit (3,362-3,420 s a run, all five sharing the two cores). On
+  # the benchmark's episodes: success 100 % [93 %, 100 %], strict 95 % [32 %, 100 %], 1.37 cm [0.98, 2.49], RMS
+  # 0.293 m, action change 8.5e-4, 2 % crashes (seed 2, 2 of 20); on 100 fresh episodes a seed (60000..) crashes
+  # 2 / 1 / 2 / 2 / 2 % (the recipe before: 0 / 4 / 2 / 4 / 0 %), seed 0 a steady 3.07 cm off (strict 0 %).
   <<: *caps_hover
-  curriculum: {start: 0.1, until: 0.5}
+  curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
   env_kwargs:
     reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
     position_error_limit: 0.5

@@ -20,7 +20,7 @@ rwvtol/Helicopter-Hover-v0:
   noise_type: normal
   noise_std: 0.1
   policy_kwargs: dict(net_arch=[128, 128])
-  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.5}}]
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {final: 1.0, final_from: 0.8, final_learning_rate: 0.0001, start: 0.1, until: 0.5}}]
   env_kwargs: {max_episode_steps: 500, position_error_limit: 0.5, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/Helicopter-Track-v0:
   n_envs: 16

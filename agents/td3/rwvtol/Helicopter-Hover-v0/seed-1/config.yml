@@ -40,6 +40,9 @@ hyperparams:
 curriculum:
   start: 0.1
   until: 0.5
+  final: 1.0
+  final_from: 0.8
+  final_learning_rate: 0.0001
 select_best:
   episodes: 32
   eval_freq: 25000
