@@ -176,6 +176,8 @@ rwvtol/Helicopter-Hover-v0:
   # the benchmark's episodes: success 100 % [93 %, 100 %], strict 95 % [32 %, 100 %], 1.37 cm [0.98, 2.49], RMS
   # 0.293 m, action change 8.5e-4, 2 % crashes (seed 2, 2 of 20); on 100 fresh episodes a seed (60000..) crashes
   # 2 / 1 / 2 / 2 / 2 % (the recipe before: 0 / 4 / 2 / 4 / 0 %), seed 0 a steady 3.07 cm off (strict 0 %).
+  # With integral_observation: true as well (session 25), seed 0: 15 % success, 15.5 cm / 0.073 rad, 5 % crashes on
+  # its 20 evaluation episodes (held-out episodes 519 steps long at 100k, the recipe's 1,000); not kept.
   <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
   env_kwargs:
