@@ -178,6 +178,8 @@ rwvtol/Helicopter-Hover-v0:
   # 2 / 1 / 2 / 2 / 2 % (the recipe before: 0 / 4 / 2 / 4 / 0 %), seed 0 a steady 3.07 cm off (strict 0 %).
   # With integral_observation: true as well (session 25), seed 0: 15 % success, 15.5 cm / 0.073 rad, 5 % crashes on
   # its 20 evaluation episodes (held-out episodes 519 steps long at 100k, the recipe's 1,000); not kept.
+  # Seed 0, one change each (session 25, 20 evaluation episodes): action_smoothness spatial 0.3, 100 %, 3.23 cm (the
+  # offset moved to one axis, not away); final_from 0.6, 55 %, 9.9 cm. Not kept.
   <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
   env_kwargs:
