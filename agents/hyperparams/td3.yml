@@ -44,6 +44,9 @@
 # episodes last 911-1,000 steps from 700k, but the held-out error stays 0.59-1.42 m from 550k to 1M; the selected
 # snapshot (850k) flies 0 % success, 0.63 m / 0.28 rad, no crash, its tilts at or near the 60 deg stops in 7 of 16
 # episodes. Not the budget; not kept.
+# Session 25: the whole Hexacopter-Hover recipe (below) on TiltQuad-Hover, seed 0, 300k steps, 1,111 s: 0 % success,
+# 85 % crashes on the 20 evaluation episodes (held-out episodes 687 steps long at 300k); with reward weight tilt 0.2
+# too, 1,065 s: 0 %, 100 % crashes. Not kept.
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
