@@ -47,6 +47,19 @@
 # Session 25: the whole Hexacopter-Hover recipe (below) on TiltQuad-Hover, seed 0, 300k steps, 1,111 s: 0 % success,
 # 85 % crashes on the 20 evaluation episodes (held-out episodes 687 steps long at 300k); with reward weight tilt 0.2
 # too, 1,065 s: 0 %, 100 % crashes. Not kept.
+# Session 26: the session-22 CAPS run (these defaults, action_smoothness, snapshots every 25k on 32 episodes), seed 0,
+# 300k steps, ~530 s a run two sharing, with one change each, on its 20 evaluation episodes (median final error):
+# - the setpoint's tilt trim observed (α − α*, α* the trim nearest level hover, tiltquad.tilted_hover_inputs) and a
+#   cost 0.2 on mean(((α − α*)/α_max)²) (prototype options, removed): 0 %, 1.02 m / 0.42 rad, 25 % crashes; with the
+#   cost 1.0: 0 %, 1.45 m / 0.22 rad, 15 %. The first holds a steady hover 0.4-1.2 m and 0.1-0.6 rad off (spread
+#   over the last 2 s <= 4 cm), its tilts 0.1-0.6 rad from the trim, on level setpoints too (1.04 m / 0.65 rad);
+# - the position and velocity errors in body axes as well (prototype option, removed): 0 %, 1.12 m / 0.34 rad;
+# - 256-256 networks: held-out 1.59 m at 250k (stopped); with the trim and body-axes blocks: 1.17 m (stopped);
+# - the setpoint attitude's range widened with the curriculum (session script): held-out 2.1 m at 225k (stopped).
+# What the random setpoint attitude costs, the task patched by a session script (training and evaluation alike):
+# level setpoints 0.107 m / 0.12 rad, 5 % crashes (0 % success, the attitude above 0.1 rad); yaw-only setpoints
+# (±0.5 rad) 0.56 m / 0.20 rad, 20 %; level with the tilt actions zeroed (a plain quadrotor) 0.148 m / 0.058 rad.
+# So the tilting rotors are not what TD3 lacks at level; the random setpoint attitude, even its yaw alone, is.
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
