@@ -59,7 +59,11 @@
 # What the random setpoint attitude costs, the task patched by a session script (training and evaluation alike):
 # level setpoints 0.107 m / 0.12 rad, 5 % crashes (0 % success, the attitude above 0.1 rad); yaw-only setpoints
 # (±0.5 rad) 0.56 m / 0.20 rad, 20 %; level with the tilt actions zeroed (a plain quadrotor) 0.148 m / 0.058 rad.
-# So the tilting rotors are not what TD3 lacks at level; the random setpoint attitude, even its yaw alone, is.
+# So the tilting rotors are not what TD3 lacks at level; the random setpoint attitude is. In the setpoint's heading
+# frame (a session script turning the world-frame errors and the rotations by -ψ_d): yaw-only setpoints 0.146 m /
+# 0.145 rad (its last snapshot; held-out 0.33-1.44 m before), roll and pitch only 0.93 m / 0.30 rad, the task's
+# setpoints 0.56 m / 0.35 rad (with the trim observation and cost: 0.82 m). The yaw is a matter of frame; the
+# tilted hover (roll and pitch held by tilted propellers) is what 300k steps do not teach. 0 % success in every run.
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
