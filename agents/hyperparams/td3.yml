@@ -200,8 +200,8 @@ rwvtol/Helicopter-Hover-v0:
   # its 20 evaluation episodes (held-out episodes 519 steps long at 100k, the recipe's 1,000); not kept.
   # Seed 0, one change each (session 25, 20 evaluation episodes): action_smoothness spatial 0.3, 100 %, 3.23 cm (the
   # offset moved to one axis, not away); final_from 0.6, 55 %, 9.9 cm. Not kept.
-  # Held-out snapshots every 5k steps instead of 25k (session 26, seeds 0 and 2; the training is unchanged: the rows
-  # of progress.csv match the shipped runs' to the digit): seed 0's best is still its 300k snapshot (held-out 3.07
+  # Held-out snapshots every 5k steps instead of 25k (session 26, seeds 0 and 2; the training is unchanged: the
+  # losses of progress.csv and the shared held-out evaluations match the shipped runs' to the digit): seed 0's best is still its 300k snapshot (held-out 3.07
   # cm; its 5k snapshots in the phase 4.3-10.3 cm); seed 2's becomes 270k (strict 100 % held-out), no crash on the
   # benchmark's 20 episodes (shipped: 2) but 5 % on 100 fresh ones (shipped: 2 %). Not kept.
   <<: *caps_hover
