@@ -203,7 +203,7 @@ rwvtol/Helicopter-Hover-v0:
   # offset moved to one axis, not away); final_from 0.6, 55 %, 9.9 cm. Not kept.
   # Held-out snapshots every 5k steps instead of 25k (session 26, seeds 0 and 2; the training is unchanged: the
   # losses of progress.csv and the shared held-out evaluations match the shipped runs' to the digit): seed 0's best is still its 300k snapshot (held-out 3.07
-  # cm; its 5k snapshots in the phase 4.3-10.3 cm); seed 2's becomes 270k (strict 100 % held-out), no crash on the
+  # cm; its 5k snapshots in the phase 4.3-10.6 cm); seed 2's becomes 270k (strict 100 % held-out), no crash on the
   # benchmark's 20 episodes (shipped: 2) but 5 % on 100 fresh ones (shipped: 2 %). Not kept.
   <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
