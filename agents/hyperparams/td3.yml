@@ -65,6 +65,7 @@
 # setpoints 0.56 m / 0.35 rad (with the trim observation and cost: 0.82 m). The yaw is a matter of frame; the
 # tilted hover (roll and pitch held by tilted propellers) is what 300k steps do not teach. 0 % success in every run.
 # The tilt-rate actions scaled by 0.2 (±1.2 rad/s): 0.75 m / 0.41 rad, 35 % crashes; in the heading frame, 0.80 m.
+# In the heading frame, action noise 0.2: 0.58 m / 0.27 rad, 10 % crashes; gamma 0.995: 1.00 m / 0.42 rad, 45 %.
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
