@@ -51,8 +51,9 @@
 # 300k steps, ~530 s a run two sharing, with one change each, on its 20 evaluation episodes (median final error):
 # - the setpoint's tilt trim observed (α − α*, α* the trim nearest level hover, tiltquad.tilted_hover_inputs) and a
 #   cost 0.2 on mean(((α − α*)/α_max)²) (prototype options, removed): 0 %, 1.02 m / 0.42 rad, 25 % crashes; with the
-#   cost 1.0: 0 %, 1.45 m / 0.22 rad, 15 %. The first holds a steady hover 0.4-1.2 m and 0.1-0.6 rad off (spread
-#   over the last 2 s <= 4 cm), its farthest tilt 0.24-0.62 rad from the trim, on level setpoints too (1.04 m / 0.65 rad);
+#   cost 1.0: 0 %, 1.45 m / 0.22 rad, 15 %. The first holds a steady hover 0.37-1.18 m and 0.13-0.64 rad off (spread
+#   over the last 2 s <= 4 cm), its farthest tilt 0.24-0.62 rad from the trim, on level setpoints too (1.04 m /
+#   0.65 rad);
 # - the position and velocity errors in body axes as well (prototype option, removed): 0 %, 1.12 m / 0.34 rad;
 # - 256-256 networks: held-out 1.59 m at 250k (stopped); with the trim and body-axes blocks: 1.17 m (stopped);
 # - the setpoint attitude's range widened with the curriculum (session script): held-out 2.1 m at 225k (stopped).
