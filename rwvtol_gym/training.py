@@ -415,11 +415,16 @@ def load_hyperparams(path: str | Path, env_id: str, algo: str) -> dict[str, Any]
     return hp
 
 
+#: The asymmetric actor-critic policy (in ``rwvtol_gym.actor_critic``) of each algorithm that has one.
+PRIVILEGED_CRITIC_POLICIES = {"ppo": "PrivilegedCriticPolicy", "td3": "PrivilegedCriticTD3Policy"}
+
+
 def policy_class_name(config: dict[str, Any]) -> str:
-    """The policy class a run's ``config.yml`` trained: ``PrivilegedCriticPolicy`` where its ``policy_kwargs``
-    hide blocks from the actor, else the recorded ``policy`` (the recipe's name, as the zoo writes it)."""
+    """The policy class a run's ``config.yml`` trained: the algorithm's ``PRIVILEGED_CRITIC_POLICIES`` entry
+    where its ``policy_kwargs`` hide blocks from the actor, else the recorded ``policy`` (the recipe's name, as
+    the zoo writes it)."""
     if "actor_hidden" in ((config.get("hyperparams") or {}).get("policy_kwargs") or {}):
-        return "PrivilegedCriticPolicy"
+        return PRIVILEGED_CRITIC_POLICIES[str(config.get("algo", "ppo"))]
     return str(config.get("policy", "MlpPolicy"))
 
 
@@ -454,11 +459,15 @@ def resolve_policy(
     if "actor_hidden" not in kwargs:
         return policy, kwargs
     # An asymmetric actor-critic: the actor does not see the named observation blocks, the critic does.
-    if algo != "ppo" or policy != "MlpPolicy" or frame_stack > 1:
-        raise ValueError("policy_kwargs.actor_hidden needs algo ppo, policy MlpPolicy and frame_stack 1")
-    from rwvtol_gym.actor_critic import PrivilegedCriticPolicy
+    if algo not in PRIVILEGED_CRITIC_POLICIES or policy != "MlpPolicy" or frame_stack > 1:
+        raise ValueError(
+            f"policy_kwargs.actor_hidden needs algo {' or '.join(PRIVILEGED_CRITIC_POLICIES)}, policy MlpPolicy "
+            "and frame_stack 1"
+        )
+    from rwvtol_gym import actor_critic
 
-    return PrivilegedCriticPolicy, kwargs | {"actor_hidden": actor_hidden_columns(kwargs["actor_hidden"], layout)}
+    policy_class = getattr(actor_critic, PRIVILEGED_CRITIC_POLICIES[algo])
+    return policy_class, kwargs | {"actor_hidden": actor_hidden_columns(kwargs["actor_hidden"], layout)}
 
 
 def _policy_kwargs(raw: dict[str, Any] | None) -> dict[str, Any]:

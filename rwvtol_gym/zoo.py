@@ -26,7 +26,8 @@ on the same dynamics. ``enjoy`` makes its env with the config's ``env_kwargs`` (
 with those of ``--eval-env-kwargs``: pass a recipe's observation options there (Hexacopter-Hover's
 ``position_error_limit:0.5``), or the env's observation will not fit the model. A recipe's
 ``policy_kwargs.actor_hidden`` (observation blocks the actor does not see) becomes the zoo's custom-policy entry:
-the dotted path of :class:`rwvtol_gym.actor_critic.PrivilegedCriticPolicy` and the blocks' column indices.
+the dotted path of :class:`rwvtol_gym.actor_critic.PrivilegedCriticPolicy` (PPO) or
+:class:`~rwvtol_gym.actor_critic.PrivilegedCriticTD3Policy` (TD3) and the blocks' column indices.
 A recipe's ``train_episode_steps`` becomes ``max_episode_steps`` in the zoo's ``env_kwargs`` (``gym.make``'s
 argument): the zoo's training env truncates there and its evaluation env, made with ``--eval-env-kwargs``, does not;
 ``enjoy`` makes its env with the config's ``env_kwargs``, so it flies the shorter episodes too.
@@ -46,7 +47,14 @@ import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 from rwvtol_gym import ENV_IDS
-from rwvtol_gym.training import ACTIVATIONS, ALGOS, Curriculum, actor_hidden_columns, load_hyperparams
+from rwvtol_gym.training import (
+    ACTIVATIONS,
+    ALGOS,
+    PRIVILEGED_CRITIC_POLICIES,
+    Curriculum,
+    actor_hidden_columns,
+    load_hyperparams,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 HYPERPARAMS_DIR = ROOT / "agents" / "hyperparams"
@@ -55,8 +63,8 @@ ZOO_DIR = HYPERPARAMS_DIR / "zoo"
 # select_best has none: the zoo keeps its own best_model.zip (by mean return) beside the last model.
 # action_smoothness has none: the zoo's TD3 has no CAPS terms (rwvtol_gym.smooth_td3), so it trains plain TD3.
 DROPPED = ("eval_freq", "checkpoint_freq", "select_best", "action_smoothness")
-# The zoo imports a policy given by its dotted path.
-PRIVILEGED_CRITIC = "rwvtol_gym.actor_critic.PrivilegedCriticPolicy"
+# The zoo imports a policy given by its dotted path: each algorithm's asymmetric actor-critic.
+PRIVILEGED_CRITIC = {algo: f"rwvtol_gym.actor_critic.{name}" for algo, name in PRIVILEGED_CRITIC_POLICIES.items()}
 
 
 class InitialStateCurriculum(BaseCallback):
@@ -107,20 +115,22 @@ def to_zoo(hp: dict[str, Any], algo: str, env_id: str | None = None) -> dict[str
     """One env's resolved recipe (:func:`~rwvtol_gym.training.load_hyperparams`) in the zoo's format.
 
     A recipe whose ``policy_kwargs`` name blocks hidden from the actor (``actor_hidden``) becomes the zoo's
-    custom-policy form: ``policy`` the dotted path of :class:`~rwvtol_gym.actor_critic.PrivilegedCriticPolicy`
-    (the zoo imports it) and ``actor_hidden`` the blocks' column indices in ``env_id``'s observation.
+    custom-policy form: ``policy`` the dotted path of the algorithm's ``PRIVILEGED_CRITIC`` policy (the zoo
+    imports it) and ``actor_hidden`` the blocks' column indices in ``env_id``'s observation.
 
     Raises:
         ValueError: For an ``activation_fn`` or ``action_noise`` type the zoo cannot express, or an
-            ``actor_hidden`` without ``env_id``.
+            ``actor_hidden`` without ``env_id`` or with an algorithm that has no such policy.
     """
     zoo: dict[str, Any] = {}
     if "actor_hidden" in (hp.get("policy_kwargs") or {}):
         if env_id is None:
             raise ValueError("policy_kwargs.actor_hidden needs the env id (its observation layout) to convert")
+        if algo not in PRIVILEGED_CRITIC:
+            raise ValueError(f"policy_kwargs.actor_hidden needs algo {' or '.join(PRIVILEGED_CRITIC)}, got {algo!r}")
         layout = gym.make(env_id, **(hp.get("env_kwargs") or {})).unwrapped.observation_layout
         hidden = actor_hidden_columns(hp["policy_kwargs"]["actor_hidden"], layout)
-        hp = hp | {"policy": PRIVILEGED_CRITIC, "policy_kwargs": hp["policy_kwargs"] | {"actor_hidden": hidden}}
+        hp = hp | {"policy": PRIVILEGED_CRITIC[algo], "policy_kwargs": hp["policy_kwargs"] | {"actor_hidden": hidden}}
     for key, value in hp.items():
         if key in DROPPED:
             continue

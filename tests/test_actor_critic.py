@@ -6,16 +6,16 @@ import torch
 import yaml
 from gymnasium import spaces
 
-from rwvtol_gym.actor_critic import PrivilegedCriticPolicy
+from rwvtol_gym.actor_critic import PrivilegedCriticPolicy, PrivilegedCriticTD3Policy
 from rwvtol_gym.training import TrainConfig, load_agent, train
 
 ENV = "rwvtol/TiltQuad-Hover-v0"
 
 
-def make_policy(hidden, width=10):
+def make_policy(hidden, width=10, policy_class=PrivilegedCriticPolicy):
     space = spaces.Box(-1.0, 1.0, shape=(width,), dtype=np.float32)
     action = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-    return PrivilegedCriticPolicy(space, action, lambda _: 1e-3, actor_hidden=hidden, net_arch=[8, 8])
+    return policy_class(space, action, lambda _: 1e-3, actor_hidden=hidden, net_arch=[8, 8])
 
 
 def test_the_actor_ignores_its_hidden_columns_and_the_critic_does_not():
@@ -44,6 +44,29 @@ def test_the_actor_ignores_its_hidden_columns_and_the_critic_does_not():
     assert torch.any(first[:, [0, 2, 3]] != 0)
 
 
+def test_the_td3_actors_ignore_their_hidden_columns_and_the_critics_do_not():
+    torch.manual_seed(0)
+    policy = make_policy([1, 4], policy_class=PrivilegedCriticTD3Policy)
+    obs = torch.randn(5, 10)
+    moved = obs.clone()
+    moved[:, [1, 4]] += 3.0
+    actions = torch.zeros(5, 2)
+    with torch.no_grad():
+        for actor in (policy.actor, policy.actor_target):
+            np.testing.assert_array_equal(actor(obs), actor(moved))
+        np.testing.assert_array_equal(policy(obs), policy(moved))  # predict acts through the masked actor
+        for critic in (policy.critic, policy.critic_target):
+            assert not torch.allclose(critic(obs, actions)[0], critic(moved, actions)[0])
+        other = obs.clone()
+        other[:, 0] += 3.0
+        assert not torch.allclose(policy.actor(obs), policy.actor(other))  # a visible column moves the actor
+    # the actor's loss sends no gradient to its weights on the hidden columns
+    (-policy.critic.q1_forward(obs, policy.actor(obs)).mean()).backward()
+    first = policy.actor.mu[0].weight.grad
+    np.testing.assert_array_equal(first[:, [1, 4]], 0.0)
+    assert torch.any(first[:, [0, 2, 3]] != 0)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
@@ -52,10 +75,11 @@ def test_the_actor_ignores_its_hidden_columns_and_the_critic_does_not():
         ({"actor_hidden": [0], "share_features_extractor": True}, "share_features_extractor"),
     ],
 )
-def test_bad_policy_arguments_are_named(kwargs, match):
+@pytest.mark.parametrize("policy_class", [PrivilegedCriticPolicy, PrivilegedCriticTD3Policy])
+def test_bad_policy_arguments_are_named(kwargs, match, policy_class):
     space = spaces.Box(-1.0, 1.0, shape=(10,), dtype=np.float32)
     with pytest.raises(ValueError, match=match):
-        PrivilegedCriticPolicy(space, spaces.Box(-1.0, 1.0, shape=(2,)), lambda _: 1e-3, **kwargs)
+        policy_class(space, spaces.Box(-1.0, 1.0, shape=(2,)), lambda _: 1e-3, **kwargs)
 
 
 def tiny_config(tmp_path, algo="ppo", hidden=("position_error",), **extra):
@@ -65,19 +89,27 @@ def tiny_config(tmp_path, algo="ppo", hidden=("position_error",), **extra):
         "env_kwargs": {"position_error_limit": 0.5},
     } | extra  # fmt: skip
     if algo != "ppo":
-        hp = {k: v for k, v in hp.items() if k not in ("n_steps", "n_epochs")}
+        hp = {k: v for k, v in hp.items() if k not in ("n_steps", "n_epochs")} | {"learning_starts": 64}
     return TrainConfig(algo=algo, env_id=ENV, hyperparams=hp, timesteps=256, seed=0, n_envs=4,
                        out=tmp_path / "run", eval_episodes=2, progress_bar=False)  # fmt: skip
 
 
-def test_a_recipe_names_the_hidden_blocks_and_the_agent_acts_without_them(tmp_path):
-    train(tiny_config(tmp_path))
+@pytest.mark.parametrize(
+    ("algo", "policy_class", "extra"),
+    [
+        ("ppo", PrivilegedCriticPolicy, {}),
+        # TD3 as its recipes train it: with the CAPS terms, whose actor calls go through the same mask
+        ("td3", PrivilegedCriticTD3Policy, {"action_smoothness": {"temporal": 1.0, "spatial": 1.0, "sigma": 0.05}}),
+    ],
+)
+def test_a_recipe_names_the_hidden_blocks_and_the_agent_acts_without_them(tmp_path, algo, policy_class, extra):
+    train(tiny_config(tmp_path, algo=algo, **extra))
     out = tmp_path / "run"
     config = yaml.safe_load((out / "config.yml").read_text())
     assert config["hyperparams"]["policy_kwargs"]["actor_hidden"] == ["position_error"]  # the recipe, as written
     agent = load_agent(out)
     policy = agent.model.policy
-    assert isinstance(policy, PrivilegedCriticPolicy) and policy.actor_hidden == [0, 1, 2]
+    assert isinstance(policy, policy_class) and policy.actor_hidden == [0, 1, 2]
     obs = np.random.default_rng(0).standard_normal((3, 52)).astype(np.float32)
     moved = obs.copy()
     moved[:, :3] += 2.0
@@ -86,8 +118,17 @@ def test_a_recipe_names_the_hidden_blocks_and_the_agent_acts_without_them(tmp_pa
 
 @pytest.mark.parametrize(
     ("algo", "hidden", "match"),
-    [("ppo", ("no_such_block",), "position_error_saturated"), ("sac", ("position_error",), "algo ppo")],
+    [("ppo", ("no_such_block",), "position_error_saturated"), ("sac", ("position_error",), "algo ppo or td3")],
 )
 def test_bad_actor_hidden_entries_are_named(tmp_path, algo, hidden, match):
     with pytest.raises(ValueError, match=match):
         train(tiny_config(tmp_path, algo=algo, hidden=hidden))
+
+
+def test_the_policy_class_name_of_a_run_follows_its_algorithm():
+    from rwvtol_gym.training import policy_class_name
+
+    hidden = {"policy_kwargs": {"actor_hidden": ["position_error"]}}
+    assert policy_class_name({"algo": "ppo", "hyperparams": hidden}) == "PrivilegedCriticPolicy"
+    assert policy_class_name({"algo": "td3", "hyperparams": hidden}) == "PrivilegedCriticTD3Policy"
+    assert policy_class_name({"algo": "td3", "policy": "MlpPolicy", "hyperparams": {}}) == "MlpPolicy"

@@ -96,7 +96,10 @@ def test_to_zoo_names_the_privileged_critic_policy_and_the_hidden_columns():
         "env_kwargs": {"integral_observation": True, "position_error_limit": 0.5},
     }
     zoo_hp = to_zoo(hp, "ppo", "rwvtol/Hexacopter-Hover-v1")
-    assert zoo_hp["policy"] == PRIVILEGED_CRITIC
+    assert zoo_hp["policy"] == "rwvtol_gym.actor_critic.PrivilegedCriticPolicy"
+    assert to_zoo(hp, "td3", "rwvtol/Hexacopter-Hover-v1")["policy"] == PRIVILEGED_CRITIC["td3"]
+    with pytest.raises(ValueError, match="algo ppo or td3"):
+        to_zoo(hp, "sac", "rwvtol/Hexacopter-Hover-v1")
     assert zoo_hp["policy_kwargs"] == "dict(net_arch=[64, 64], actor_hidden=[0, 1, 2])"
     assert hp["policy"] == "MlpPolicy"  # the caller's recipe is left as it was
     # the shorter training episodes become gym.make's max_episode_steps in the training env's kwargs
