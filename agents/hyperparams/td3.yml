@@ -204,9 +204,17 @@ rwvtol/Helicopter-Hover-v0:
   # Seed 0, one change each (session 25, 20 evaluation episodes): action_smoothness spatial 0.3, 100 %, 3.23 cm (the
   # offset moved to one axis, not away); final_from 0.6, 55 %, 9.9 cm. Not kept.
   # Held-out snapshots every 5k steps instead of 25k (session 26, seeds 0 and 2; the training is unchanged: the
-  # losses of progress.csv and the shared held-out evaluations match the shipped runs' to the digit): seed 0's best is still its 300k snapshot (held-out 3.07
-  # cm; its 5k snapshots in the phase 4.3-10.6 cm); seed 2's becomes 270k (strict 100 % held-out), no crash on the
-  # benchmark's 20 episodes (shipped: 2) but 5 % on 100 fresh ones (shipped: 2 %). Not kept.
+  # losses of progress.csv and the shared held-out evaluations match the shipped runs' to the digit): seed 0's best
+  # is still its 300k snapshot (held-out 3.07 cm; its 5k snapshots in the phase 4.3-10.6 cm); seed 2's becomes 270k
+  # (strict 100 % held-out), no crash on the benchmark's 20 episodes (shipped: 2) but 5 % on 100 fresh ones
+  # (shipped: 2 %). Not kept.
+  # Session 27: the actor without the raw position error (policy_kwargs.actor_hidden: [position_error],
+  # PrivilegedCriticTD3Policy: it acts on the error saturated at 0.5 m, the critics see both, as PPO's
+  # Hexacopter-Hover recipe), 20 evaluation episodes: seed 0 100 %, strict 0 %, 2.18 cm / 0.0202 rad (shipped
+  # 3.07 cm / 0.0034 rad; now a steady yaw offset of 20 mrad and -1.0 / -1.5 / -1.2 cm in x / y / z), seed 2 100 %,
+  # strict 100 %, 1.25 cm / 0.013 rad (shipped 0.90 cm); 1,011-1,109 s a run, two sharing. On seed 0 with the error
+  # saturated at 0.25 m as well: 95 % (one crash), 1.54 cm but 0.089 rad (select_best took the 175k snapshot); with
+  # precision_scale 30 instead: 100 %, 3.39 cm / 0.013 rad. Strict 0 % on seed 0 in each; not kept.
   <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
   env_kwargs:
