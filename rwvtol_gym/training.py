@@ -74,6 +74,7 @@ from rwvtol_gym.history import HistoryState, stack_observations
 # policy, ``MlpLstmPolicy`` by default: memory that can infer the airframe it flies; the harness carries its
 # state per episode).
 ALGOS = ("ppo", "sac", "td3", "tqc", "crossq", "recurrentppo")
+ON_POLICY = ("ppo", "recurrentppo")
 
 # Hyperparameter names accepted per algorithm (passed to the SB3 constructor), mapped explicitly: no eval.
 _COMMON = {"learning_rate", "gamma", "policy_kwargs", "verbose", "seed", "device"}
@@ -839,6 +840,13 @@ def train(cfg: TrainConfig) -> Path:
     checkpoint_freq = int(hp.pop("checkpoint_freq", 50_000))
     policy = hp.pop("policy", "MlpLstmPolicy" if cfg.algo == "recurrentppo" else "MlpPolicy")
     frame_stack = _frame_stack(hp.pop("frame_stack", 1))
+    if frame_stack > 1 and normalize and cfg.algo not in ON_POLICY:
+        # SB3's off-policy algorithms store VecNormalize's raw observations (get_original_obs) in their replay
+        # buffer; VecNormalize sits inside the stack (below), so those are one frame wide, not the stack.
+        raise ValueError(
+            f"frame_stack > 1 with normalize needs an on-policy algorithm ({', '.join(ON_POLICY)}), got "
+            f"{cfg.algo!r}: the off-policy replay buffer stores the unnormalised observations, which are not stacked"
+        )
     train_episode_steps = _train_episode_steps(hp.pop("train_episode_steps", None))
     curriculum = Curriculum.from_hyperparams(hp.pop("curriculum", None))
     selection = Selection.from_hyperparams(hp.pop("select_best", None))

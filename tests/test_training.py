@@ -1,5 +1,6 @@
 """train.py end to end with tiny budgets, resume, agent loading and bad input."""
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -89,6 +90,23 @@ def test_memory_agents_train_resume_load_and_evaluate(tmp_path, algo, frame_stac
     kwargs = agent.env_kwargs | {"max_episode_steps": 100}
     first = evaluate(agent, agent.env_id, [0, 1], env_kwargs=kwargs)
     assert evaluate(agent, agent.env_id, [0, 1], env_kwargs=kwargs) == first
+
+
+@pytest.mark.parametrize("algo", ["td3", "sac"])
+def test_frame_stacking_a_normalised_off_policy_run_is_refused_before_it_starts(tmp_path, algo):
+    """SB3's off-policy buffer stores VecNormalize's one-frame raw observations, which crashed the first step."""
+    from rwvtol_gym.training import TrainConfig, train
+
+    hp = {"frame_stack": 4, "learning_starts": 64, "policy_kwargs": {"net_arch": [16, 16]}}
+    out = tmp_path / "run"
+    cfg = TrainConfig(algo=algo, env_id=ENV, hyperparams=hp, timesteps=256, seed=0, n_envs=4, out=out,
+                      eval_episodes=2, progress_bar=False)  # fmt: skip
+    with pytest.raises(ValueError, match="frame_stack > 1 with normalize needs an on-policy algorithm"):
+        train(cfg)
+    assert not out.exists()
+    # without normalisation the stacked observations are what the buffer stores: it trains
+    train(dataclasses.replace(cfg, hyperparams=hp | {"normalize": False}))
+    assert load_agent(out).model.observation_space.shape == (49 * 4,)
 
 
 def test_bad_input_is_named(tmp_path):
