@@ -67,6 +67,11 @@
 # tilted hover (roll and pitch held by tilted propellers) is what 300k steps do not teach. 0 % success in every run.
 # The tilt-rate actions scaled by 0.2 (±1.2 rad/s): 0.75 m / 0.41 rad, 35 % crashes; in the heading frame, 0.80 m.
 # In the heading frame, action noise 0.2: 0.58 m / 0.27 rad, 10 % crashes; gamma 0.995: 1.00 m / 0.42 rad, 45 %.
+# Session 27, the same base: the actor on the error saturated at 0.25 m alone (PPO's TiltQuad-Hover observation;
+# position_error_limit 0.25, actor_hidden [position_error], PrivilegedCriticTD3Policy): held-out 2.1-3.7 m at
+# 50k-250k steps (the base ends 0.85 m off on its evaluation episodes), stopped. The last 4 observations stacked
+# (frame_stack: 4) cannot train off-policy with normalisation (train.py now refuses it; it crashed at the first
+# stored transition).
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
