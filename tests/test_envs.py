@@ -683,10 +683,63 @@ def test_position_error_limit_vector_rows_equal_single_envs():
     assert np.linalg.norm(obs[:, layout["position_error_saturated"]], axis=1).max() <= 0.4 * (1 + 1e-6)
 
 
+def test_attitude_error_limit_appends_the_saturated_attitude_error_last():
+    limit = 0.05
+    kwargs = {"position_error_limit": 0.3, "integral_observation": True}
+    env = gym.make("rwvtol/Helicopter-Hover-v0", attitude_error_limit=limit, **kwargs)
+    plain = gym.make("rwvtol/Helicopter-Hover-v0", **kwargs)
+    layout = env.unwrapped.observation_layout
+    att, sat = layout["attitude_error"], layout["attitude_error_saturated"]
+    width = plain.observation_space.shape[0]
+    assert (sat.start, sat.stop) == (width, width + 3) == (width, env.observation_space.shape[0])
+    obs, _ = env.reset(seed=4)
+    raw, _ = plain.reset(seed=4)
+    saturated_seen = False
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        np.testing.assert_array_equal(obs[:width], raw)  # every other block as without the option
+        error = raw[att].astype(float)
+        norm = np.linalg.norm(error)
+        np.testing.assert_allclose(obs[sat], error * min(1.0, limit / norm), rtol=1e-6, atol=1e-7)
+        saturated_seen |= norm > limit
+        assert env.observation_space.contains(obs)
+        action = rng.uniform(-0.2, 0.2, size=4).astype(np.float32)
+        obs, _, terminated, _, _ = env.step(action)
+        raw, *_ = plain.step(action)
+        if terminated:
+            break
+    assert saturated_seen
+    # within the limit the block is the attitude error itself
+    wide = gym.make("rwvtol/Helicopter-Hover-v0", attitude_error_limit=10.0)
+    obs, _ = wide.reset(seed=4)
+    np.testing.assert_array_equal(obs[wide.unwrapped.observation_layout["attitude_error_saturated"]], obs[att])
+
+
+def test_attitude_error_limit_vector_rows_equal_single_envs():
+    n = 3
+    kwargs = {"max_episode_steps": 10, "attitude_error_limit": 0.1}
+    envs = gym.make_vec("rwvtol/TiltQuad-Hover-v0", num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    singles = [gym.make("rwvtol/TiltQuad-Hover-v0", **kwargs) for _ in range(n)]
+    obs, _ = envs.reset(seed=11)
+    for i, e in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], e.reset(seed=11 + i)[0])
+    rng = np.random.default_rng(1)
+    for _ in range(8):
+        actions = rng.uniform(-1, 1, size=(n, 8)).astype(np.float32)
+        obs, _, terminated, truncated, _ = envs.step(actions)
+        for i, e in enumerate(singles):
+            np.testing.assert_array_equal(obs[i], e.step(actions[i])[0])
+        if np.any(terminated | truncated):
+            break
+    layout = envs.unwrapped.observation_layout
+    assert np.linalg.norm(obs[:, layout["attitude_error_saturated"]], axis=1).max() <= 0.1 * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("name", ["position_error_limit", "attitude_error_limit"])
 @pytest.mark.parametrize("value", [0.0, -0.5, float("nan"), float("inf"), "0.5", True])
-def test_position_error_limit_out_of_range_raises(value):
-    with pytest.raises(ValueError, match="position_error_limit"):
-        gym.make("rwvtol/Hexacopter-Hover-v1", position_error_limit=value)
+def test_error_limits_out_of_range_raise(name, value):
+    with pytest.raises(ValueError, match=name):
+        gym.make("rwvtol/Hexacopter-Hover-v1", **{name: value})
 
 
 @pytest.mark.parametrize("value", ["yes", 1, None])

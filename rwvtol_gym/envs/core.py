@@ -309,6 +309,14 @@ def _state_entries(spec: VehicleSpec, params: Any, size: int) -> np.ndarray | No
     return index if np.array_equal(values[1], probes[1, index]) else None
 
 
+def _saturate(error: np.ndarray, limit: float) -> np.ndarray:
+    """Rows of ``error`` (float32) scaled down to the norm ``limit`` where longer, their direction kept."""
+    norm = np.linalg.norm(error.astype(np.float64), axis=1, keepdims=True)
+    saturated = error * np.minimum(1.0, limit / np.maximum(norm, 1e-12))
+    bound = np.float32(limit)
+    return np.clip(saturated.astype(np.float32), -bound, bound)  # within the Box despite rounding
+
+
 class RotorcraftSim:
     """N vehicles of one kind on one task, stepped together.
 
@@ -331,6 +339,10 @@ class RotorcraftSim:
             the integral (above) then integrates it. An actor that sees it instead of the raw error
             (:class:`rwvtol_gym.actor_critic.PrivilegedCriticPolicy`) acts from farther away as it would this far
             off, while its critic still sees the distance. ``None`` (the default) appends nothing.
+        attitude_error_limit: Append ``attitude_error_saturated`` (3, rad), after the blocks above: the observed
+            attitude error saturated at this norm (rad), so that its last milliradians are not a tiny fraction
+            of an input normalised over initial errors of tenths of a radian. ``None`` (the default) appends
+            nothing.
     """
 
     def __init__(
@@ -345,15 +357,16 @@ class RotorcraftSim:
         disturbances: Disturbances | None = None,
         integral_observation: bool = False,
         position_error_limit: float | None = None,
+        attitude_error_limit: float | None = None,
     ) -> None:
         if not isinstance(integral_observation, (bool, np.bool_)):
             raise ValueError(f"integral_observation must be True or False, got {integral_observation!r}")
-        if position_error_limit is not None and not (
-            _is_real(position_error_limit) and math.isfinite(position_error_limit) and position_error_limit > 0
+        for name, limit, unit in (
+            ("position_error_limit", position_error_limit, "m"),
+            ("attitude_error_limit", attitude_error_limit, "rad"),
         ):
-            raise ValueError(
-                f"position_error_limit must be None or a finite number > 0 (m), got {position_error_limit!r}"
-            )
+            if limit is not None and not (_is_real(limit) and math.isfinite(limit) and limit > 0):
+                raise ValueError(f"{name} must be None or a finite number > 0 ({unit}), got {limit!r}")
         if not (_is_real(control_hz) and math.isfinite(control_hz) and control_hz > 0):
             raise ValueError(f"control_hz must be a finite number > 0 (Hz), got {control_hz!r}")
         if not (_is_real(physics_hz) and math.isfinite(physics_hz) and physics_hz >= control_hz):
@@ -416,14 +429,16 @@ class RotorcraftSim:
         self._obs_high64 = np.concatenate(bounds).astype(np.float32).astype(np.float64)
         self.integral_observation = bool(integral_observation)
         self.position_error_limit = None if position_error_limit is None else float(position_error_limit)
-        if self.integral_observation:
-            self.observation_layout["position_error_integral"] = slice(start, start + 3)
-            bounds.append(np.full(3, INTEGRAL_LIMIT))
-            start += 3
-        if self.position_error_limit is not None:
-            self.observation_layout["position_error_saturated"] = slice(start, start + 3)
-            bounds.append(np.full(3, self.position_error_limit))
-            start += 3
+        self.attitude_error_limit = None if attitude_error_limit is None else float(attitude_error_limit)
+        for name, bound in (
+            ("position_error_integral", INTEGRAL_LIMIT if self.integral_observation else None),
+            ("position_error_saturated", self.position_error_limit),
+            ("attitude_error_saturated", self.attitude_error_limit),
+        ):
+            if bound is not None:
+                self.observation_layout[name] = slice(start, start + 3)
+                bounds.append(np.full(3, bound))
+                start += 3
         self.obs_high = np.concatenate(bounds).astype(np.float32)
         self.obs_size = start
 
@@ -776,19 +791,18 @@ class RotorcraftSim:
         error = obs[:, self.observation_layout["position_error"]]
         if self.position_error_limit is None:
             return error  # as observed, so that the integral's arithmetic is that of the runs before the option
-        norm = np.linalg.norm(error.astype(np.float64), axis=1, keepdims=True)
-        saturated = error * np.minimum(1.0, self.position_error_limit / np.maximum(norm, 1e-12))
-        limit = np.float32(self.position_error_limit)
-        return np.clip(saturated.astype(np.float32), -limit, limit)  # within the Box despite rounding
+        return _saturate(error, self.position_error_limit)
 
     def _with_extra_blocks(self, obs: np.ndarray, saturated: np.ndarray | None = None) -> np.ndarray:
-        """``obs`` with the optional blocks appended: the integral, then the saturated position error
-        (``saturated``, where the caller has it already)."""
+        """``obs`` with the optional blocks appended: the integral, the saturated position error (``saturated``,
+        where the caller has it already), then the saturated attitude error."""
         blocks = [obs]
         if self.integral_observation:
             blocks.append(self.position_error_integral.astype(np.float32))
         if self.position_error_limit is not None:
             blocks.append(self._saturated_position_error(obs) if saturated is None else saturated)
+        if self.attitude_error_limit is not None:
+            blocks.append(_saturate(obs[:, self.observation_layout["attitude_error"]], self.attitude_error_limit))
         return blocks[0] if len(blocks) == 1 else np.concatenate(blocks, axis=1)
 
     def _integrate_disturbed(self, inputs: np.ndarray, external: np.ndarray | None) -> None:

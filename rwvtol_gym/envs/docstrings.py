@@ -111,6 +111,7 @@ def arguments(spec: VehicleSpec, defaults: dict[str, Any]) -> str:
         ("disturbances", "see Disturbances", "None (off)", "disturbance / mismatch options"),
         ("integral_observation", "bool", "False", "append ∫ position error dt (3, m·s) to the obs"),
         ("position_error_limit", "float or None", "None", "append the position error saturated at this norm (3, m)"),
+        ("attitude_error_limit", "float or None", "None", "append the attitude error saturated at this norm (3, rad)"),
     ]
     return _table(("Parameter", "Type", "Default", "Description"), rows)
 

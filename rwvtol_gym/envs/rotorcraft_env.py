@@ -115,6 +115,7 @@ class RotorcraftEnv(SimShell, gym.Env):
         disturbances: Disturbances | dict | str | None = None,
         integral_observation: bool = False,
         position_error_limit: float | None = None,
+        attitude_error_limit: float | None = None,
     ) -> None:
         if not isinstance(task, str) or task not in self.task_factories:
             raise ValueError(f"task must be one of {sorted(self.task_factories)}, got {task!r}")
@@ -135,6 +136,7 @@ class RotorcraftEnv(SimShell, gym.Env):
             self.disturbances,
             integral_observation,
             position_error_limit,
+            attitude_error_limit,
         )
         self.render_mode = render_mode
         self.control_dt = self.sim.control_dt
@@ -156,7 +158,11 @@ class RotorcraftEnv(SimShell, gym.Env):
         # Whether a step can take the one-call path (fixed at construction), and the action shape it checks.
         sim = self.sim
         self._one_call = (
-            sim.fused and not sim.integral_observation and sim.position_error_limit is None and sim.weights.tilt == 0
+            sim.fused
+            and not sim.integral_observation
+            and sim.position_error_limit is None
+            and sim.attitude_error_limit is None
+            and sim.weights.tilt == 0
         )
         self._action_shape = self.action_space.shape
 

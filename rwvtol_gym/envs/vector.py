@@ -42,7 +42,8 @@ class RotorcraftVectorEnv(SimShell, VectorEnv):
             returns the reset observation with zero reward) or ``AutoresetMode.SAME_STEP`` (reset at once;
             the final observation is in ``info["final_obs"]``, as SB3 expects).
         **kwargs: The single env's arguments (``task``, ``params``, ``control_hz``, ``physics_hz``,
-            ``reward_weights``, ``disturbances``, ``integral_observation``, ``position_error_limit``).
+            ``reward_weights``, ``disturbances``, ``integral_observation``, ``position_error_limit``,
+            ``attitude_error_limit``).
     """
 
     def __init__(
@@ -60,6 +61,7 @@ class RotorcraftVectorEnv(SimShell, VectorEnv):
         disturbances: Any = None,
         integral_observation: bool = False,
         position_error_limit: float | None = None,
+        attitude_error_limit: float | None = None,
     ) -> None:
         try:
             mode = AutoresetMode(autoreset_mode)
@@ -91,6 +93,7 @@ class RotorcraftVectorEnv(SimShell, VectorEnv):
             self.disturbances,
             integral_observation,
             position_error_limit,
+            attitude_error_limit,
         )
         self.num_envs = int(num_envs)
         self.metadata = {"autoreset_mode": mode, "render_modes": []}
