@@ -220,6 +220,14 @@ rwvtol/Helicopter-Hover-v0:
   # strict 100 %, 1.25 cm / 0.013 rad (shipped 0.90 cm); 1,011-1,109 s a run, two sharing. On seed 0 with the error
   # saturated at 0.25 m as well: 95 % (one crash), 1.54 cm but 0.089 rad (select_best took the 175k snapshot); with
   # precision_scale 30 instead: 100 %, 3.39 cm / 0.013 rad. Strict 0 % on seed 0 in each; not kept.
+  # With the attitude error saturated at 0.1 rad as well (a session-script prototype of the env option
+  # attitude_error_limit), seed 0: beside the raw attitude error, 100 %, 3.46 cm / 0.0070 rad; with the raw
+  # attitude error hidden from the actor too (actor_hidden: [position_error, attitude_error]), 100 %, 2.91 cm /
+  # 0.0012 rad (the offset now -2.8 cm in y). That with the position error saturated at 0.25 m (env options
+  # position_error_limit 0.25, attitude_error_limit 0.1), seeds 0-4, 20 evaluation episodes each: success 100 / 100 /
+  # 100 / 95 / 100 %, strict 100 / 0 / 100 / 0 / 0 %, 1.83 / 6.98 / 1.49 / 5.59 / 5.10 cm, 0.002-0.013 rad, no crash
+  # (seeds 0 and 2 on 100 fresh episodes, 60000..: 0 crashes, strict 100 %, 1.83 / 1.49 cm); 1,071-1,687 s a run
+  # (three sharing the cores for seeds 1, 3, 4). Two seeds within 2 cm against the shipped four; not kept.
   <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
   env_kwargs:
