@@ -662,9 +662,13 @@ def test_position_error_limit_appends_the_saturated_error_and_integrates_it():
         assert not terminated
 
 
-def test_position_error_limit_vector_rows_equal_single_envs():
+@pytest.mark.parametrize(
+    ("option", "block"),
+    [("position_error_limit", "position_error_saturated"), ("attitude_error_limit", "attitude_error_saturated")],
+)
+def test_error_limit_vector_rows_equal_single_envs(option, block):
     n = 3
-    kwargs = {"max_episode_steps": 10, "position_error_limit": 0.4}
+    kwargs = {"max_episode_steps": 10, option: 0.4}
     envs = gym.make_vec("rwvtol/Hexacopter-Hover-v1", num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
     singles = [gym.make("rwvtol/Hexacopter-Hover-v1", **kwargs) for _ in range(n)]
     obs, _ = envs.reset(seed=11)
@@ -680,7 +684,7 @@ def test_position_error_limit_vector_rows_equal_single_envs():
             np.testing.assert_array_equal(obs[i], single)
         done_before = terminated | truncated
     layout = envs.unwrapped.observation_layout
-    assert np.linalg.norm(obs[:, layout["position_error_saturated"]], axis=1).max() <= 0.4 * (1 + 1e-6)
+    assert np.linalg.norm(obs[:, layout[block]], axis=1).max() <= 0.4 * (1 + 1e-6)
 
 
 def test_attitude_error_limit_appends_the_saturated_attitude_error_last():
@@ -713,26 +717,6 @@ def test_attitude_error_limit_appends_the_saturated_attitude_error_last():
     wide = gym.make("rwvtol/Helicopter-Hover-v0", attitude_error_limit=10.0)
     obs, _ = wide.reset(seed=4)
     np.testing.assert_array_equal(obs[wide.unwrapped.observation_layout["attitude_error_saturated"]], obs[att])
-
-
-def test_attitude_error_limit_vector_rows_equal_single_envs():
-    n = 3
-    kwargs = {"max_episode_steps": 10, "attitude_error_limit": 0.1}
-    envs = gym.make_vec("rwvtol/TiltQuad-Hover-v0", num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
-    singles = [gym.make("rwvtol/TiltQuad-Hover-v0", **kwargs) for _ in range(n)]
-    obs, _ = envs.reset(seed=11)
-    for i, e in enumerate(singles):
-        np.testing.assert_array_equal(obs[i], e.reset(seed=11 + i)[0])
-    rng = np.random.default_rng(1)
-    for _ in range(8):
-        actions = rng.uniform(-1, 1, size=(n, 8)).astype(np.float32)
-        obs, _, terminated, truncated, _ = envs.step(actions)
-        for i, e in enumerate(singles):
-            np.testing.assert_array_equal(obs[i], e.step(actions[i])[0])
-        if np.any(terminated | truncated):
-            break
-    layout = envs.unwrapped.observation_layout
-    assert np.linalg.norm(obs[:, layout["attitude_error_saturated"]], axis=1).max() <= 0.1 * (1 + 1e-6)
 
 
 @pytest.mark.parametrize("name", ["position_error_limit", "attitude_error_limit"])
