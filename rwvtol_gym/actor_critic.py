@@ -97,7 +97,7 @@ class _MaskedActor(Actor):
 
     def __init__(self, *args: Any, actor_mask: th.Tensor, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        self.register_buffer("actor_mask", actor_mask.clone())
+        self.register_buffer("actor_mask", actor_mask)
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
         """The deterministic action, from the actor's view of ``obs``."""
@@ -131,15 +131,15 @@ class PrivilegedCriticTD3Policy(TD3Policy):
         actor_hidden: Sequence[int] = (),
         **kwargs: Any,
     ) -> None:
+        # Set before TD3Policy.__init__, which builds the actors (make_actor).
         self.actor_hidden = _hidden_columns(type(self).__name__, observation_space, actor_hidden, kwargs)
-        # TD3Policy.__init__ builds the actors (make_actor), so the mask must exist before it runs.
-        self._mask = _actor_mask(observation_space, self.actor_hidden)  # type: ignore[arg-type]
         super().__init__(observation_space, action_space, lr_schedule, share_features_extractor=False, **kwargs)
 
     def make_actor(self, features_extractor: Any = None) -> Actor:
         """TD3's actor, masked."""
         actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
-        return _MaskedActor(**actor_kwargs, actor_mask=self._mask).to(self.device)
+        mask = _actor_mask(self.observation_space, self.actor_hidden)  # type: ignore[arg-type]
+        return _MaskedActor(**actor_kwargs, actor_mask=mask).to(self.device)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         return super()._get_constructor_parameters() | {"actor_hidden": self.actor_hidden}
