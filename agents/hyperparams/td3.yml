@@ -72,6 +72,10 @@
 # 50k-250k steps (the base ends 0.85 m off on its evaluation episodes), stopped. The last 4 observations stacked
 # (frame_stack: 4) cannot train off-policy with normalisation (train.py now refuses it; it crashed at the first
 # stored transition).
+# Session 28, the same base with the tilt actions as angle commands about the setpoint's trim through a 0.05 s servo
+# (a session-script prototype: alpha_cmd = alpha*(R_d) + a * alpha_max, tilt rate clip((alpha_cmd - alpha) / 0.05 s)):
+# 0 % success, 0.65 m / 0.39 rad, 15 % crashes; steady hovers in the wrong pose, tilts 0.43-0.88 rad from the trim in
+# opposed pairs against alternating rotor speeds, yaw error 0.13-0.51 rad (docs/learning.md). Not kept.
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
@@ -228,6 +232,11 @@ rwvtol/Helicopter-Hover-v0:
   # 100 / 95 / 100 %, strict 100 / 0 / 100 / 0 / 0 %, 1.83 / 6.98 / 1.49 / 5.59 / 5.10 cm, 0.002-0.013 rad, no crash
   # (seeds 0 and 2 on 100 fresh episodes, 60000..: 0 crashes, strict 100 %, 1.83 / 1.49 cm); 1,071-1,687 s a run
   # (three sharing the cores for seeds 1, 3, 4). Two seeds within 2 cm against the shipped four; not kept.
+  # Session 28, seed 0 (checkpoints every 5k steps; the held-out evaluations match the shipped run's to the digit):
+  # the actor's weights averaged over the phase end 7.39 cm (240k-300k) and 5.64 cm (270k-300k) off, since the
+  # snapshots' offsets keep their sign (x < 0, z > 0); the critic's value Q1(s, pi(s)) around the steady hover peaks at
+  # -3.8 cm in x and +3.4 cm in z (shipped seed 1: within 0.4 cm of zero). Target-policy noise 0.05 (clip 0.1) in the
+  # phase, seeds 0 / 3: 3.10 cm / 0.015 rad, 0.92 cm / 0.031 rad, strict 0 % each. Not kept.
   <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
   env_kwargs:
