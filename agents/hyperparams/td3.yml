@@ -236,7 +236,8 @@ rwvtol/Helicopter-Hover-v0:
   # the actor's weights averaged over the phase end 7.39 cm (240k-300k) and 5.64 cm (270k-300k) off, since the
   # snapshots' offsets keep their sign (x < 0, z > 0); the critic's value Q1(s, pi(s)) around the steady hover peaks at
   # -3.8 cm in x and +3.4 cm in z (shipped seed 1: within 0.4 cm of zero). Target-policy noise 0.05 (clip 0.1) in the
-  # phase, seeds 0 / 3: 3.10 cm / 0.015 rad, 0.92 cm / 0.031 rad, strict 0 % each. Not kept.
+  # phase, seeds 0 / 3: 3.10 cm / 0.015 rad, 0.92 cm / 0.031 rad, strict 0 % each; 16 gradient steps in the phase,
+  # seed 0: 4.50 cm / 0.016 rad. Not kept.
   <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
   env_kwargs:
