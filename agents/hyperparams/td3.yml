@@ -242,7 +242,7 @@ rwvtol/Helicopter-Hover-v0:
   # final_from 8/15: a 210k-step phase; the runs match the shipped ones to the digit up to 300k), seeds 0-3, 20
   # evaluation episodes each: select_best takes 350k / 350k / 400k / 250k, strict 100 % on each, 1.16 / 1.20 / 1.18 /
   # 1.74 cm, 0.005-0.013 rad; on 100 fresh episodes (60000..) crashes 1 / 5 / 0 / 2 %; 1,789-2,096 s a run, two
-  # sharing. Seed 4 untried; not shipped yet (docs/learning.md).
+  # sharing. Seed 4 not finished; not shipped yet (docs/learning.md).
   <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
   env_kwargs:
