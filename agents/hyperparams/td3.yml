@@ -76,6 +76,13 @@
 # (a session-script prototype: alpha_cmd = alpha*(R_d) + a * alpha_max, tilt rate clip((alpha_cmd - alpha) / 0.05 s)):
 # 0 % success, 0.65 m / 0.39 rad, 15 % crashes; steady hovers in the wrong pose, tilts 0.43-0.88 rad from the trim in
 # opposed pairs against alternating rotor speeds, yaw error 0.13-0.51 rad (docs/learning.md). Not kept.
+# Session 29, the same base with the actions as a desired body wrench through the static allocation (a session-script
+# prototype, Ryll et al.'s: force m g (e3 + (0.5, 0.5, 1) a[0:3]), torque 1 N m a[3:6], the minimum-norm thrust
+# components M^+ W give each propeller's thrust and tilt, the tilts through the 0.05 s servo; a PD law through it
+# holds the tilted hover to 1e-7 m in 8 of 8 episodes): 0 % success, 0.66 m / 0.20 rad, 5 % crashes, steady hovers
+# 0.3-0.75 m below the setpoint; with the errors observed in body axes as well, 0.66 m / 0.43 rad, 15 %; with the
+# hexacopter's whole recipe (below) instead of this base, 0.51 m / 0.32 rad, 20 %. The null
+# space of the allocation and the integrating tilts are not what stops TD3. Not kept.
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
@@ -238,13 +245,22 @@ rwvtol/Helicopter-Hover-v0:
   # -3.8 cm in x and +3.4 cm in z (shipped seed 1: within 0.4 cm of zero). Target-policy noise 0.05 (clip 0.1) in the
   # phase, seeds 0 / 3: 3.10 cm / 0.015 rad, 0.92 cm / 0.031 rad, strict 0 % each; 16 gradient steps in the phase,
   # seed 0: 4.50 cm / 0.016 rad. Not kept.
-  # The lead (session 28): the same schedule to 240k but 450k steps (n_timesteps 450000, curriculum until 1/3,
-  # final_from 8/15: a 210k-step phase; the runs match the shipped ones to the digit up to 300k), seeds 0-3, 20
-  # evaluation episodes each: select_best takes 350k / 350k / 400k / 250k, strict 100 % on each, 1.16 / 1.20 / 1.18 /
-  # 1.74 cm, 0.005-0.013 rad; on 100 fresh episodes (60000..) crashes 1 / 5 / 0 / 2 %; 1,789-2,096 s a run, two
-  # sharing. Seed 4 not finished; not shipped yet (docs/learning.md).
+  # Session 28: the same schedule to 240k but 450k steps (n_timesteps 450000, curriculum until 1/3, final_from 8/15:
+  # a 210k-step phase; the runs match the 300k-step ones to the digit up to 300k), seeds 0-3, 20 evaluation episodes
+  # each: select_best takes 350k / 350k / 400k / 250k, strict 100 % on each, 1.16 / 1.20 / 1.18 / 1.74 cm,
+  # 0.005-0.013 rad; on 100 fresh episodes (60000..) crashes 1 / 5 / 0 / 2 %; 1,789-2,096 s a run, two sharing.
+  # Shipped in session 29 (the recipe below): seeds 0-4 retrained with train.py, seeds 0-3 the same figures to the
+  # digit, seed 4 its 250k snapshot (the one shipped before: 1.02 cm / 0.0032 rad, strict 100 %); 1,597-1,731 s a
+  # run, two sharing. On the benchmark's episodes: success 100 % [100 %, 100 %], strict 100 % [97 %, 100 %], 1.18 cm
+  # [1.06, 1.58], RMS 0.287 m, action change 8.3e-4, no crash; on 100 fresh episodes a seed crashes 1 / 5 / 0 / 2 / 2 %
+  # (the 300k-step recipe: 2 / 1 / 2 / 2 / 2 %). The 300k-step recipe before it: n_timesteps 300000 (the default),
+  # curriculum {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}.
   <<: *caps_hover
-  curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
+  n_timesteps: 450000
+  # until 1/3 and final_from 8/15 of 450k keep the 300k recipe's schedule to 240k (full initial states from 150k,
+  # the learning rate held from 240k): the precision phase lasts 210k steps instead of 60k
+  curriculum: {start: 0.1, until: 0.3333333333333333, final: 1.0, final_from: 0.5333333333333333,
+               final_learning_rate: 0.0001}
   env_kwargs:
     reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
     position_error_limit: 0.5

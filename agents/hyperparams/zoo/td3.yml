@@ -5,7 +5,7 @@
 #     --conf-file agents/hyperparams/zoo/td3.yml
 rwvtol/Helicopter-Hover-v0:
   n_envs: 16
-  n_timesteps: 300000
+  n_timesteps: 450000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
   learning_rate: 0.001
@@ -20,7 +20,7 @@ rwvtol/Helicopter-Hover-v0:
   noise_type: normal
   noise_std: 0.1
   policy_kwargs: dict(net_arch=[128, 128])
-  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {final: 1.0, final_from: 0.8, final_learning_rate: 0.0001, start: 0.1, until: 0.5}}]
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {final: 1.0, final_from: 0.5333333333333333, final_learning_rate: 0.0001, start: 0.1, until: 0.3333333333333333}}]
   env_kwargs: {max_episode_steps: 500, position_error_limit: 0.5, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/Helicopter-Track-v0:
   n_envs: 16

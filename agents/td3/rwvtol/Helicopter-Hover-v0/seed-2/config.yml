@@ -8,7 +8,7 @@ env_kwargs:
   position_error_limit: 0.5
 seed: 2
 n_envs: 16
-timesteps: 300000
+timesteps: 450000
 normalize:
   norm_obs: true
   norm_reward: false
@@ -39,9 +39,9 @@ hyperparams:
     sigma: 0.05
 curriculum:
   start: 0.1
-  until: 0.5
+  until: 0.3333333333333333
   final: 1.0
-  final_from: 0.8
+  final_from: 0.5333333333333333
   final_learning_rate: 0.0001
 select_best:
   episodes: 32
