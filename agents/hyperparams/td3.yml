@@ -80,9 +80,9 @@
 # prototype, Ryll et al.'s: force m g (e3 + (0.5, 0.5, 1) a[0:3]), torque 1 N m a[3:6], the minimum-norm thrust
 # components M^+ W give each propeller's thrust and tilt, the tilts through the 0.05 s servo; a PD law through it
 # holds the tilted hover to 1e-7 m in 8 of 8 episodes): 0 % success, 0.66 m / 0.20 rad, 5 % crashes, steady hovers
-# 0.3-0.75 m below the setpoint; with the errors observed in body axes as well, 0.66 m / 0.43 rad, 15 %; with the
-# hexacopter's whole recipe (below) instead of this base, 0.51 m / 0.32 rad, 20 %. The null
-# space of the allocation and the integrating tilts are not what stops TD3. Not kept.
+# 0.3-0.75 m below the setpoint; with the errors observed in body axes instead, 0.66 m / 0.43 rad, 15 %; with the
+# hexacopter's whole recipe (below) instead of this base, 0.51 m / 0.32 rad, 20 %. The null space of the allocation
+# and the integrating tilts are not what stops TD3. Not kept.
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
