@@ -84,7 +84,8 @@
 # hexacopter's whole recipe (below) instead of this base, 0.51 m / 0.32 rad, 20 %. The null space of the allocation
 # and the integrating tilts are not what stops TD3. Its critic's value peaks within 0.2 m of the setpoint and asks for
 # more vertical force at the steady hover; the actor does not follow. CAPS weights 0.1: 0.76 m / 0.35 rad, 15 %;
-# without CAPS: 0.60 m / 0.24 rad, 20 %. Not kept.
+# without CAPS: 0.60 m / 0.24 rad, 20 %; policy_delay 1: 0.63 m / 0.29 rad, 20 %; learning rate 3e-4: 0.90 m / 0.27
+# rad, 30 %. Not kept.
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
