@@ -79,7 +79,7 @@
 # Session 29, the same base with the actions as a desired body wrench through the static allocation (a session-script
 # prototype, Ryll et al.'s: force m g (e3 + (0.5, 0.5, 1) a[0:3]), torque 1 N m a[3:6], the minimum-norm thrust
 # components M^+ W give each propeller's thrust and tilt, the tilts through the 0.05 s servo; a PD law through it
-# holds the tilted hover to 1e-7 m in 8 of 8 episodes): 0 % success, 0.66 m / 0.20 rad, 5 % crashes, steady hovers
+# holds the tilted hover within 4e-7 m in 8 of 8 episodes): 0 % success, 0.66 m / 0.20 rad, 5 % crashes, steady hovers
 # 0.3-0.75 m below the setpoint; with the errors observed in body axes instead, 0.66 m / 0.43 rad, 15 %; with the
 # hexacopter's whole recipe (below) instead of this base, 0.51 m / 0.32 rad, 20 %. The null space of the allocation
 # and the integrating tilts are not what stops TD3. Its critic's value peaks within 0.2 m of the setpoint and asks for
