@@ -86,6 +86,17 @@
 # more vertical force at the steady hover; the actor does not follow. CAPS weights 0.1: 0.76 m / 0.35 rad, 15 %;
 # without CAPS: 0.60 m / 0.24 rad, 20 %; policy_delay 1: 0.63 m / 0.29 rad, 20 %; learning rate 3e-4: 0.90 m / 0.27
 # rad, 30 %. Not kept.
+# Session 30 (session scripts; docs/learning.md has the table): that run's actor fine-tuned against its frozen critic
+# raised Q on its own states from 9.0 to 11.5 and flew no better (0.60 m -> 0.56-1.07 m, up to 5 of 16 crashes); the
+# critic's action gradient is 5-10 times the true one measured by perturbed rollouts, as on Hexacopter-Hover, which
+# learns. control_hz 25 with gamma 0.96: 0 %, 0.49 m (wrench) and 1.25 m (rotors). Under the wrench interface a level
+# setpoint is learned (seeds 0 / 1: 100 % success, 5.0 / 8.4 cm, strict 0 %; also from the task's spread of initial
+# attitude errors, 8.3 cm), the task's random tilted setpoint is not: gravity compensated in the present attitude
+# (a zero force action asks for R^T m g e3) with body-axes errors 0.59 m, with the rotation blocks hidden 0.47 m
+# (10 %), observed in the setpoint's frame (R_d^T e, R_d^T R, R_d as I) 0.16 / 0.11 m and 5 / 15 % on seeds 0 / 1.
+# That with the Hexacopter-Hover recipe below (CAPS, 8 gradient steps, error saturated at 0.25 m, 5 s episodes,
+# the precision phase) hovers: seeds 0-3, 85 / 85 / 80 / 95 % success, 2.1-6.4 cm, every
+# failure a crash (5-20 %); with final: 1.0, seed 0, 90 %, 2.5 cm. A prototype, not an env option: not shipped.
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
