@@ -16,7 +16,7 @@ Static allocation. Propeller i's thrust and drag torque are linear in its spin a
 ``n_i = −sin α_i Rz_i e2 + cos α_i e3``, hence in the eight "virtual inputs" ``c_i = w_i cos α_i`` and
 ``s_i = w_i sin α_i``: ``(f_B; τ_d) = M (c; s)`` with the CONSTANT 6×8 matrix
 ``M = [[F(0), D_F(0)], [τ(0), D_τ(0)]]`` (the vehicle's own allocation columns and their α-derivatives at
-α = 0, :func:`rwvtol_gym.vehicles.tiltquad.allocation_matrices`). The minimum-norm ``(c; s) = M⁺ (f_B; τ_d)``
+α = 0, :func:`rwvtol_gym.vehicles.tiltquad.static_allocation`). The minimum-norm ``(c; s) = M⁺ (f_B; τ_d)``
 gives each propeller's desired spin and tilt, ``w_i = σ_i·‖(c_i, s_i)‖`` (its own spin direction) and
 ``α_d,i = atan2(σ_i s_i, σ_i c_i)``, clipped to the tilt stops.
 
@@ -43,7 +43,6 @@ limits, none with them).
 
 from __future__ import annotations
 
-from functools import lru_cache
 from typing import Any
 
 import gymnasium as gym
@@ -80,16 +79,6 @@ def _mv(M: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.sum(M * v[..., None, :], axis=-1)
 
 
-@lru_cache(maxsize=64)
-def allocation_pinv(params: Params) -> np.ndarray:
-    """``M⁺`` (8×6) of the static allocation ``(f_B; τ) = M (c; s)`` (module docstring), read-only."""
-    F0, tau0, DF0, Dtau0 = tiltquad.allocation_matrices(np.zeros(4), params)
-    M = np.block([[F0, DF0], [tau0, Dtau0]])
-    P = np.linalg.pinv(M)
-    P.setflags(write=False)
-    return P
-
-
 def attitude_gains(params: Params) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(k_R, k_Ω, k_I,R)`` per body axis: ``J_ii`` times the coefficients placing :data:`ATTITUDE_POLES`."""
     p = ATTITUDE_POLES
@@ -111,14 +100,10 @@ def allocate(
         params: The vehicle.
         dt: Control period (s): the tilt rate is limited so that ``α + dt·α̇`` stays within the stops.
     """
-    u = _mv(allocation_pinv(params), np.concatenate([body_force, torque], axis=-1))
-    c, s = u[..., :4], u[..., 4:]
-    sigma = tiltquad.SPIN_DIRECTIONS
-    limit = params.tilt_limit
-    alpha_d = np.clip(np.arctan2(sigma * s, sigma * c), -limit, limit)
+    c, s, alpha_d = tiltquad.static_allocation(body_force, torque, params)
     alpha = np.asarray(tilt_angles, dtype=float)
-    rate = np.clip(TILT_SERVO_GAIN * (alpha_d - alpha), -params.tilt_rate_limit, params.tilt_rate_limit)
-    rate = np.clip(rate, np.minimum((-limit - alpha) / dt, 0.0), np.maximum((limit - alpha) / dt, 0.0))
+    rate = tiltquad.tilt_servo_rates(alpha_d, alpha, params, TILT_SERVO_GAIN, dt)
+    sigma = tiltquad.SPIN_DIRECTIONS
     # The spin that best realises (c_i, s_i) along the current spin axis, in the rotor's own direction.
     spin = sigma * (c * np.cos(alpha) + s * np.sin(alpha))
     spin = np.clip(spin, params.rotor_speed_min**2, params.rotor_speed_max**2)

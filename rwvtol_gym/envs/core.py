@@ -33,6 +33,13 @@ from rwvtol_gym.vehicles.tiltquad import _control_row as _tiltquad_control_row
 
 #: Bound of each axis of the optional position-error integral (m·s): anti-wind-up, and the Box's half-width.
 INTEGRAL_LIMIT = 2.0
+#: The ``observation_frame`` values (see :class:`RotorcraftSim`).
+OBSERVATION_FRAMES = ("world", "setpoint")
+#: Observation blocks that are world-frame vectors, turned by ``observation_frame="setpoint"``.
+_WORLD_VECTORS = (
+    "position_error", "velocity_error", "ref_position", "ref_velocity", "ref_acceleration", "ref_jerk",
+)  # fmt: skip
+_IDENTITY_ROW = np.eye(3, dtype=np.float32).ravel()
 # Termination reasons, in the order they are checked; ``info["termination_reason"]`` holds the name.
 TERMINATION_REASONS = ("non_finite_state", "out_of_bounds", "tilt_limit", "divergent_speed", "divergent_rates")
 
@@ -158,6 +165,9 @@ class VehicleSpec:
         rotor_positions: function(state, params) -> (k, 3) rotor hubs in body axes (m), for rendering.
         command_bounds: function(params) -> (low, high) of the command the actions map to; ``None`` uses
             the vehicle module's full actuator range (``module.command_bounds``).
+        action_interfaces: Other action spaces than the actuator commands: name → class(params, control_dt)
+            with ``size``, ``trim_action`` and ``command(state, action) -> command`` (e.g.
+            :class:`rwvtol_gym.envs.wrench.BodyWrenchActions`); every one compensates gravity.
     """
 
     name: str
@@ -168,6 +178,7 @@ class VehicleSpec:
     limits: Limits = field(default_factory=Limits)
     rotor_positions: Any = None
     command_bounds: Any = None
+    action_interfaces: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         _SPECS[self.name] = self
@@ -343,6 +354,16 @@ class RotorcraftSim:
             attitude error saturated at this norm (rad), so that its last milliradians are not a tiny fraction
             of an input normalised over initial errors of tenths of a radian. ``None`` (the default) appends
             nothing.
+        action_interface: ``"vehicle"`` (the default): actions are the actuator commands. Or one of the
+            spec's ``action_interfaces`` (TiltQuad: ``"wrench"``, :mod:`rwvtol_gym.envs.wrench`), mapped to the
+            actuator command before each step; :attr:`action_size` and :attr:`trim_action` are then the
+            interface's, and ``action_to_command`` / ``command_to_action`` stay the actuator map.
+        observation_frame: ``"world"`` (the default), or ``"setpoint"``: the world-frame vectors
+            (position and velocity errors, the reference's position and derivatives) turned into the
+            setpoint attitude's axes (``R_dᵀ·``), the attitude observed as ``R_dᵀR`` and ``ref_rotation`` as
+            the identity. A random-attitude setpoint is then the level one in the observed coordinates. It
+            drops R_d, and gravity's direction with it, so it needs an ``action_interface`` that compensates
+            gravity; :meth:`decode_observation` cannot recover world quantities from it.
     """
 
     def __init__(
@@ -358,7 +379,20 @@ class RotorcraftSim:
         integral_observation: bool = False,
         position_error_limit: float | None = None,
         attitude_error_limit: float | None = None,
+        action_interface: str = "vehicle",
+        observation_frame: str = "world",
     ) -> None:
+        interfaces = ("vehicle", *spec.action_interfaces)
+        if not isinstance(action_interface, str) or action_interface not in interfaces:
+            raise ValueError(f"action_interface must be one of {list(interfaces)} for {spec.name}, "
+                             f"got {action_interface!r}")  # fmt: skip
+        if not isinstance(observation_frame, str) or observation_frame not in OBSERVATION_FRAMES:
+            raise ValueError(f"observation_frame must be one of {list(OBSERVATION_FRAMES)}, got {observation_frame!r}")
+        if observation_frame == "setpoint" and action_interface == "vehicle":
+            raise ValueError(
+                "observation_frame='setpoint' hides gravity's direction from the policy, so it needs an "
+                f"action_interface that compensates gravity (one of {list(interfaces[1:])}); got 'vehicle'"
+            )
         if not isinstance(integral_observation, (bool, np.bool_)):
             raise ValueError(f"integral_observation must be True or False, got {integral_observation!r}")
         for name, limit, unit in (
@@ -408,10 +442,18 @@ class RotorcraftSim:
         self.command_low, self.command_high = low, high
         self._command_scale = 0.5 * (high - low)
         self._command_mid = 0.5 * (high + low)
-        self.action_size = low.shape[0]
-        self.trim_action = self.command_to_action(
+        # The actuator actions the physics steps on (the reward's effort and smoothness terms are on them) ...
+        self.vehicle_trim_action = self.command_to_action(
             self.vehicle.inputs_to_command(self.vehicle.hover_inputs(params), params)
         )
+        # ... and the policy's, which an action interface maps to them (see step).
+        self.action_interface = action_interface
+        self.interface = None if action_interface == "vehicle" else spec.action_interfaces[action_interface](
+            params, self.control_dt
+        )  # fmt: skip
+        self.action_size = low.shape[0] if self.interface is None else self.interface.size
+        self.trim_action = self.vehicle_trim_action if self.interface is None else self.interface.trim_action
+        self.observation_frame = observation_frame
 
         head, tail = _base_blocks(self.limits)
         extras = [(name, None, bound) for name, (_, bound) in spec.extras.items()]
@@ -445,7 +487,7 @@ class RotorcraftSim:
         n = self.num_envs
         self.state = np.repeat(probe, n, axis=0)
         self.steps = np.zeros(n, dtype=np.int64)  # control steps since reset; time = steps · control_dt
-        self.prev_action = np.repeat(self.trim_action[None], n, axis=0)
+        self.prev_action = np.repeat(self.vehicle_trim_action[None], n, axis=0)
         self.setpoint_rotation = np.repeat(np.eye(3)[None], n, axis=0)
         self._diverged = np.zeros(n, dtype=bool)
         self._initial_state_scale = 1.0
@@ -472,7 +514,7 @@ class RotorcraftSim:
         self.disturbances = disturbances if disturbances is not None and disturbances.active else None
         self.dist: DisturbanceProcess | None = None
         if self.disturbances is not None:
-            trim_command = self.action_to_command(self.trim_action)
+            trim_command = self.action_to_command(self.vehicle_trim_action)
             self.dist = DisturbanceProcess(self.disturbances, spec.name, params, n, self.control_dt, trim_command)
         # The parameter rows the physics integrates: the nominal vector for every row, or under randomisation one
         # row per episode, ``params_vector`` of its randomised Params (refreshed at each reset, see reset_rows), so
@@ -492,8 +534,8 @@ class RotorcraftSim:
             # The kernels are looked up by name at each step, not kept here: a pickled env (SubprocVecEnv) would
             # carry the numba dispatchers otherwise.
             self._kernel_key = self.vehicle.__name__
-            self._action_map = np.stack([self._command_mid, self._command_scale, self.trim_action])
-            self._work_width = max(probe.shape[-1], self.vehicle.INPUT_SIZE, self.action_size, KINEMATICS_SIZE)
+            self._action_map = np.stack([self._command_mid, self._command_scale, self.vehicle_trim_action])
+            self._work_width = max(probe.shape[-1], self.vehicle.INPUT_SIZE, low.shape[0], KINEMATICS_SIZE)
             self._obs_base_size = self._obs_high64.shape[0]
 
     @property
@@ -511,8 +553,9 @@ class RotorcraftSim:
     def action_to_command(self, action: np.ndarray) -> np.ndarray:
         """Affine map of actions in [-1, 1] (clipped) to the physical command, batch-first."""
         a = np.asarray(action, dtype=float)
-        a = np.broadcast_to(a, np.broadcast_shapes(a.shape, (self.action_size,)))
-        _, command, _ = _clip_actions(np.ascontiguousarray(a.reshape(-1, self.action_size)), self._command_mid,
+        size = self._command_mid.shape[0]
+        a = np.broadcast_to(a, np.broadcast_shapes(a.shape, (size,)))
+        _, command, _ = _clip_actions(np.ascontiguousarray(a.reshape(-1, size)), self._command_mid,
                                       self._command_scale)  # fmt: skip
         return command.reshape(a.shape)
 
@@ -595,7 +638,7 @@ class RotorcraftSim:
             w = np.asarray(nom.body_rates) + offsets[..., 3, :]
             self.state[rows] = v.make_state(p, vel, R, w, self.params)
         self.steps[rows] = 0
-        self.prev_action[rows] = self.trim_action
+        self.prev_action[rows] = self.vehicle_trim_action
         self.position_error_integral[rows] = 0.0
         if self._ref_cache is not None and self.task.name == "Hover":
             # New setpoint attitudes: of the cached rows (p_d, 0, 0, 0, R_d, 0) only the reset rows' R_d change.
@@ -662,6 +705,10 @@ class RotorcraftSim:
         action = np.asarray(action, dtype=float)
         if action.shape != (self.num_envs, self.action_size):
             raise ValueError(f"action must have shape {(self.num_envs, self.action_size)}, got {action.shape}")
+        if self.interface is not None:
+            if not np.all(np.isfinite(action)):
+                raise ValueError("action must be finite (got NaN or inf)")
+            action = self.command_to_action(self.interface.command(self.state, action))
         if not action.flags.c_contiguous:
             action = np.ascontiguousarray(action)
         if self.fused:
@@ -670,6 +717,7 @@ class RotorcraftSim:
             info["termination_reason"] = reason
         else:
             obs, out, reason, info = self._step_general(action, frozen)
+        obs = self._in_observation_frame(obs)
         saturated = self._saturated_position_error(obs)  # once a step: integrated and appended below
         if self.integral_observation:
             # Integrate the position error the policy observes (noisy and delayed where the sensors are;
@@ -770,7 +818,7 @@ class RotorcraftSim:
         self.steps += 1
         obs, out, reason = _step_rows(
             self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(), self.state,
-            self._diverged, action, self.prev_action, self.trim_action, self._obs_high64, self._constants,
+            self._diverged, action, self.prev_action, self.vehicle_trim_action, self._obs_high64, self._constants,
         )  # fmt: skip
         self.prev_action = action
         info = dict(zip(_INFO_KEYS, out[1:], strict=True))
@@ -822,12 +870,33 @@ class RotorcraftSim:
         noisy, delayed observation recorded at the last reset or step of each row.
         """
         if ref is None and self.dist is not None and self.dist.corrupts_observations:
-            return self._with_extra_blocks(self.dist.obs_out.copy())
+            return self._with_extra_blocks(self._in_observation_frame(self.dist.obs_out.copy()))
         return self._with_extra_blocks(
-            _observe_rows(
-                self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(ref), self._obs_high64
+            self._in_observation_frame(
+                _observe_rows(
+                    self.vehicle.kinematics(self.state), self._extras(), self._reference_rows(ref), self._obs_high64
+                )
             )
         )
+
+    def _in_observation_frame(self, obs: np.ndarray) -> np.ndarray:
+        """The base blocks of ``obs`` (float32, world frame) in :attr:`observation_frame` (see the class).
+
+        Turned from the observed float32 blocks, as a flight computer would turn its measurements, and clipped
+        into the declared bounds again (float32 rounding may put an entry of ``R_dᵀR`` a hair above 1).
+        """
+        if self.observation_frame == "world":
+            return obs
+        lay = self.observation_layout
+        obs = np.array(obs, dtype=np.float32, copy=True)
+        Rd = obs[:, lay["ref_rotation"]].reshape(-1, 3, 3).astype(float)
+        R = obs[:, lay["rotation"]].reshape(-1, 3, 3).astype(float)
+        for key in _WORLD_VECTORS:
+            obs[:, lay[key]] = np.einsum("nji,nj->ni", Rd, obs[:, lay[key]].astype(float))
+        obs[:, lay["rotation"]] = np.einsum("nji,njk->nik", Rd, R).reshape(-1, 9)
+        obs[:, lay["ref_rotation"]] = _IDENTITY_ROW
+        high = self.obs_high[: obs.shape[1]]
+        return np.clip(obs, -high, high, out=obs)
 
     def _extras(self) -> np.ndarray:
         """The vehicle's extra observation blocks of every row, concatenated, ``(N, k)`` (``k`` may be 0)."""
@@ -866,7 +935,15 @@ class RotorcraftSim:
         Returns:
             ``position``, ``velocity`` (world), ``rotation`` (N, 3, 3), ``body_rates``, each extra block by
             name, the raw blocks under their layout names, and ``reference`` (a :class:`Reference`).
+
+        Raises:
+            ValueError: With ``observation_frame="setpoint"``, whose observation no longer holds R_d.
         """
+        if self.observation_frame != "world":
+            raise ValueError(
+                f"decode_observation needs world-frame observations; this env observes in the "
+                f"{self.observation_frame!r} frame (observation_frame), which drops the setpoint attitude"
+            )
         obs = np.asarray(obs, dtype=float).reshape(-1, self.obs_size)
         b = {name: obs[:, s] for name, s in self.observation_layout.items()}
         ref = Reference(

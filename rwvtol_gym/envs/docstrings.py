@@ -113,6 +113,12 @@ def arguments(spec: VehicleSpec, defaults: dict[str, Any]) -> str:
         ("position_error_limit", "float or None", "None", "append the position error saturated at this norm (3, m)"),
         ("attitude_error_limit", "float or None", "None", "append the attitude error saturated at this norm (3, rad)"),
     ]
+    if spec.action_interfaces:
+        names = ", ".join(f'"{name}"' for name in ("vehicle", *spec.action_interfaces))
+        rows += [
+            ("action_interface", "str", '"vehicle"', f"{names}: actuator actions, or see Action Space"),
+            ("observation_frame", "str", '"world"', '"world" or "setpoint" (needs an action_interface)'),
+        ]
     return _table(("Parameter", "Type", "Default", "Description"), rows)
 
 

@@ -116,6 +116,8 @@ class RotorcraftEnv(SimShell, gym.Env):
         integral_observation: bool = False,
         position_error_limit: float | None = None,
         attitude_error_limit: float | None = None,
+        action_interface: str = "vehicle",
+        observation_frame: str = "world",
     ) -> None:
         if not isinstance(task, str) or task not in self.task_factories:
             raise ValueError(f"task must be one of {sorted(self.task_factories)}, got {task!r}")
@@ -137,6 +139,8 @@ class RotorcraftEnv(SimShell, gym.Env):
             integral_observation,
             position_error_limit,
             attitude_error_limit,
+            action_interface,
+            observation_frame,
         )
         self.render_mode = render_mode
         self.control_dt = self.sim.control_dt
@@ -163,6 +167,8 @@ class RotorcraftEnv(SimShell, gym.Env):
             and sim.position_error_limit is None
             and sim.attitude_error_limit is None
             and sim.weights.tilt == 0
+            and sim.interface is None
+            and sim.observation_frame == "world"
         )
         self._action_shape = self.action_space.shape
 

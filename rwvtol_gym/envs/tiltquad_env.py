@@ -11,6 +11,7 @@ from rwvtol_gym.envs.core import InitialStateRanges, Limits, NominalState, Task,
 from rwvtol_gym.envs.docstrings import shared_sections
 from rwvtol_gym.envs.rotorcraft_env import RotorcraftEnv
 from rwvtol_gym.envs.vector import RotorcraftVectorEnv
+from rwvtol_gym.envs.wrench import BodyWrenchActions
 from rwvtol_gym.tasks import Setpoint, Sinusoid
 from rwvtol_gym.vehicles import tiltquad
 
@@ -28,6 +29,7 @@ SPEC = VehicleSpec(
     # No tilt termination short of 90°: the over-actuated vehicle holds tilted poses.
     limits=Limits(tilt=np.deg2rad(90.0)),
     rotor_positions=lambda state, params: tiltquad.propeller_positions(params),
+    action_interfaces={"wrench": BodyWrenchActions},
 )
 
 
@@ -77,6 +79,12 @@ class TiltQuadEnv(RotorcraftEnv):
     | 4-7 | tilt rate α̇_1..α̇_4          | −tilt_rate_limit | tilt_rate_limit   | rad/s |
 
     (``realistic``: ω̄ ∈ [104.7, 1047], α̇ ∈ [−6, 6]; tilt angles stop at ±π/3.)
+
+    With ``action_interface="wrench"`` the actions are ``Box(-1, 1, (6,), float32)`` instead: a body force
+    ``m g (Rᵀe3 + (½, ½, 1) ⊙ a₀₋₂)`` (gravity compensated, so ``a = 0`` hovers at any attitude) and a body
+    torque ``1 N·m · a₃₋₅``, which a static allocation and tilt servos turn into the command above before each
+    step (:mod:`rwvtol_gym.envs.wrench`). ``observation_frame="setpoint"`` (which needs it) observes the
+    world-frame blocks in the setpoint's axes, R as ``R_dᵀR`` and R_d as the identity.
 
     ## Observation Space
     ``Box(float32)`` of named blocks (``observation_layout`` gives the slices; ``decode_observation``

@@ -43,7 +43,7 @@ class RotorcraftVectorEnv(SimShell, VectorEnv):
             the final observation is in ``info["final_obs"]``, as SB3 expects).
         **kwargs: The single env's arguments (``task``, ``params``, ``control_hz``, ``physics_hz``,
             ``reward_weights``, ``disturbances``, ``integral_observation``, ``position_error_limit``,
-            ``attitude_error_limit``).
+            ``attitude_error_limit``, ``action_interface``, ``observation_frame``).
     """
 
     def __init__(
@@ -62,6 +62,8 @@ class RotorcraftVectorEnv(SimShell, VectorEnv):
         integral_observation: bool = False,
         position_error_limit: float | None = None,
         attitude_error_limit: float | None = None,
+        action_interface: str = "vehicle",
+        observation_frame: str = "world",
     ) -> None:
         try:
             mode = AutoresetMode(autoreset_mode)
@@ -94,6 +96,8 @@ class RotorcraftVectorEnv(SimShell, VectorEnv):
             integral_observation,
             position_error_limit,
             attitude_error_limit,
+            action_interface,
+            observation_frame,
         )
         self.num_envs = int(num_envs)
         self.metadata = {"autoreset_mode": mode, "render_modes": []}

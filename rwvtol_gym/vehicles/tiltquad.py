@@ -394,6 +394,62 @@ def torque_matrix_derivative(alpha: np.ndarray, params: Params) -> np.ndarray:
     return _columns(alpha, params, derivative=True)[1]
 
 
+@lru_cache(maxsize=64)
+def static_allocation_pinv(params: Params) -> np.ndarray:
+    """``M⁺`` (8×6) of the static allocation ``(f_B; τ) = M (c; s)``, read-only.
+
+    Propeller i's thrust and drag torque are linear in its spin axis ``n_i = −sin α_i Rz_i e2 + cos α_i e3``,
+    hence in the eight virtual inputs ``c_i = w_i cos α_i`` and ``s_i = w_i sin α_i``: the body wrench is
+    ``M (c; s)`` with the CONSTANT ``M = [[F(0), D_F(0)], [τ(0), D_τ(0)]]`` (the allocation columns and their
+    α-derivatives at α = 0). Ryll et al. (2016) allocate an over-actuated tilt-rotor this way.
+    """
+    F0, tau0, DF0, Dtau0 = allocation_matrices(np.zeros(4), params)
+    P = np.linalg.pinv(np.block([[F0, DF0], [tau0, Dtau0]]))
+    P.setflags(write=False)
+    return P
+
+
+def static_allocation(
+    body_force: np.ndarray, torque: np.ndarray, params: Params
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The minimum-norm virtual inputs of a body wrench and the tilts that realise them, batch-first.
+
+    Args:
+        body_force: f_B (N, body axes), ``(..., 3)``.
+        torque: τ (N·m, body axes), ``(..., 3)``.
+        params: Vehicle parameters.
+
+    Returns:
+        ``(c, s, α_d)``, each ``(..., 4)``: ``(c; s) = M⁺ (f_B; τ)`` (see :func:`static_allocation_pinv`)
+        and ``α_d,i = atan2(σ_i s_i, σ_i c_i)`` clipped to the tilt stops. At α = α_d propeller i realises
+        ``(c_i, s_i)`` with the spin ``w_i = σ_i·‖(c_i, s_i)‖`` in its own direction.
+    """
+    wrench = np.concatenate([np.asarray(body_force, dtype=float), np.asarray(torque, dtype=float)], axis=-1)
+    u = np.sum(static_allocation_pinv(params) * wrench[..., None, :], axis=-1)
+    c, s = u[..., :4], u[..., 4:]
+    limit = params.tilt_limit
+    alpha_d = np.clip(np.arctan2(SPIN_DIRECTIONS * s, SPIN_DIRECTIONS * c), -limit, limit)
+    return c, s, alpha_d
+
+
+def tilt_servo_rates(alpha_d: np.ndarray, alpha: np.ndarray, params: Params, gain: float, dt: float) -> np.ndarray:
+    """Tilt rates of a proportional servo loop ``α̇ = k_α (α_d − α)`` toward desired tilts, ``(..., 4)``.
+
+    Clipped to ``±tilt_rate_limit`` and so that ``α + dt·α̇`` stays within the tilt stops.
+
+    Args:
+        alpha_d: Desired tilts (rad), ``(..., 4)``.
+        alpha: Present tilts (rad), ``(..., 4)``.
+        params: Vehicle parameters.
+        gain: k_α (1/s).
+        dt: Control period (s) over which the rate is held.
+    """
+    alpha = np.asarray(alpha, dtype=float)
+    limit = params.tilt_limit
+    rate = np.clip(gain * (alpha_d - alpha), -params.tilt_rate_limit, params.tilt_rate_limit)
+    return np.clip(rate, np.minimum((-limit - alpha) / dt, 0.0), np.maximum((limit - alpha) / dt, 0.0))
+
+
 # --------------------------------------------------------------------------------------------------------
 # State access and dynamics
 # --------------------------------------------------------------------------------------------------------
