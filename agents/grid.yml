@@ -27,10 +27,10 @@ grid:
       - rwvtol/TiltQuad-Hover-v0
   - algorithms: [sac]
     envs: [rwvtol/TiltQuad-Hover-v0, rwvtol/Hexacopter-Hover-v1]
-  # The off-policy recipe (n-step returns; 600k steps on these two envs) on five training seeds
+  # The off-policy recipe (n-step returns, CAPS; TiltQuad through its body-wrench actions) on five training seeds
   - algorithms: [td3]
     seeds: [0, 1, 2, 3, 4]
-    envs: [rwvtol/Hexacopter-Hover-v1, rwvtol/Helicopter-Hover-v0]
+    envs: [rwvtol/Hexacopter-Hover-v1, rwvtol/Helicopter-Hover-v0, rwvtol/TiltQuad-Hover-v0]
   # The randomised agents (issue 14): five training seeds on four envs, one on the others
   - algorithms: [ppo-dr]
     envs: [rwvtol/TiltQuad-Hover-v0, rwvtol/Hexacopter-Track-v1]

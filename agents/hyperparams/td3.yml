@@ -9,8 +9,9 @@
 #   300k, in about 390 s of training. Value information travels three steps per backup instead of one,
 #   which is what a low update-to-data ratio lacks.
 # Over five training seeds (the README's benchmark) it hovers on every one; at 300k steps it was seed-fragile on the
-# helicopter and imprecise on the hexacopter, which now add CAPS's smooth-action terms and more changes (below); it
-# does not learn TiltQuad-Hover in 300k steps (0 %, 1.1-1.8 m at 4 or 8 gradient steps).
+# helicopter and imprecise on the hexacopter, which now add CAPS's smooth-action terms and more changes (below); on
+# the vehicle's own actions it does not learn TiltQuad-Hover in 300k steps (0 %, 1.1-1.8 m at 4 or 8 gradient
+# steps); through the env's body-wrench actions it does (90-95 % a seed, rwvtol/TiltQuad-Hover-v0 at the end).
 # On TiltQuad-Hover the tilt-rate actions integrate into the tilt angles, so a biased actor output drifts the
 # tilts; a prototype that made the tilt actions angle commands through a servo (tilt rate (α_cmd − α)/0.05 s,
 # clipped) did not help: 0 % success, 1.1 m / 0.27 rad after 300k steps (not kept). Nor did the position-error
@@ -96,7 +97,8 @@
 # (10 %), observed in the setpoint's frame (R_d^T e, R_d^T R, R_d as I) 0.16 / 0.11 m and 5 / 15 % on seeds 0 / 1.
 # That with the Hexacopter-Hover recipe below (CAPS, 8 gradient steps, error saturated at 0.25 m, 5 s episodes,
 # the precision phase) hovers: seeds 0-3, 85 / 85 / 80 / 95 % success, 2.1-6.4 cm, every
-# failure a crash (5-20 %); with final: 1.0, seed 0, 90 %, 2.5 cm. A prototype, not an env option: not shipped.
+# failure a crash (5-20 %); with final: 1.0, seed 0, 90 %, 2.5 cm. Built into the env in session 31 and shipped
+# (the rwvtol/TiltQuad-Hover-v0 entry at the end).
 # On Hexacopter-Hover the recipe ran 600k steps until session 23 (below): the same settings to 600k steps
 # (curriculum until 0.25) took seed 0 to 100 % strict success, 5.8 mm / 0.0012 rad, in 812 s, and seeds 1 and 2 to
 # 100 % strict, 1.2 and 1.7 cm, in about 750 s each (20 evaluation episodes each). The held-out evaluations on the
@@ -278,3 +280,24 @@ rwvtol/Helicopter-Hover-v0:
   env_kwargs:
     reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
     position_error_limit: 0.5
+rwvtol/TiltQuad-Hover-v0:
+  # Session 31: the session-30 prototype built into the env as options (action_interface: wrench, a body wrench
+  # with gravity compensated in the present attitude through the static allocation; observation_frame: setpoint,
+  # the errors and the attitude observed in the setpoint's axes), on the Hexacopter-Hover recipe with the
+  # helicopter's full-scale starts in the last 20 % (final: 1.0) and the attitude error saturated at 0.1 rad
+  # beside the raw one (attitude_error_limit). Seed 2, 20 evaluation episodes (seeds 10000..): the prototype's
+  # recipe (final: 0.1, no saturated attitude error) 80 % success, 3.44 cm / 0.025 rad, four crashes; final: 1.0
+  # 95 %, 2.49 cm / 0.041 rad; that with the torque action scaled 0.5 N m instead of 1 N m 95 %, 4.04 cm /
+  # 0.045 rad (not kept); that with attitude_error_limit 0.1 (this recipe) 95 %, strict 50 %, 1.99 cm / 0.012 rad.
+  # This recipe on seeds 0-4, the same episodes: success 90 / 90 / 95 / 90 / 90 %, strict 0 / 0 / 50 / 35 / 30 %,
+  # median final error 6.17 / 4.09 / 1.99 / 2.36 / 3.22 cm and 0.025 / 0.027 / 0.012 / 0.018 / 0.014 rad; every
+  # failure a crash in the first 2.5 s (episode 10018 on four seeds); 1,408-1,994 s a run, two or three sharing the
+  # cores. Short of 95 % and of 2 cm (docs/learning.md).
+  <<: *caps_hover
+  curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
+  env_kwargs:
+    reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}
+    position_error_limit: 0.25
+    attitude_error_limit: 0.1
+    action_interface: wrench
+    observation_frame: setpoint

@@ -746,8 +746,9 @@ class RotorcraftSim:
         own ``out`` and ``reason`` buffers, so the step allocates nothing but the observation.
 
         Args:
-            action: Actions ``(N, action_size)``, a C-contiguous float32 or float64 array; must be finite
-                (clipped to [-1, 1]).
+            action: Actuator actions ``(N, len(command_low))`` (an ``action_interface``'s are mapped to them
+                by :meth:`step` first), a C-contiguous float32 or float64 array; must be finite (clipped to
+                [-1, 1]).
             out: Optional ``(9, N)`` float64 buffer for ``out`` (a new array by default).
             reason: Optional ``(N,)`` int64 buffer for ``reason`` (a new array by default).
 

@@ -34,6 +34,9 @@ TORQUE_SCALE = 1.0
 #: k_α of the tilt servo loop ``α̇ = k_α (α_d − α)`` (1/s): 50 ms, as the rival controller's.
 SERVO_GAIN = 20.0
 
+_HOVER_ACTION = np.zeros(6)
+_HOVER_ACTION.setflags(write=False)
+
 
 class BodyWrenchActions:
     """Six-dimensional body-wrench actions mapped to the tilt-quad's physical command (module docstring).
@@ -46,7 +49,7 @@ class BodyWrenchActions:
     #: Number of action entries: body force (3), then body torque (3).
     size = 6
     #: The action of the hover wrench (at any attitude: gravity is compensated).
-    trim_action = np.zeros(6)
+    trim_action = _HOVER_ACTION
 
     def __init__(self, params: tiltquad.Params, control_dt: float) -> None:
         self.params = params

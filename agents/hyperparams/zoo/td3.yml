@@ -91,13 +91,13 @@ rwvtol/TiltQuad-Hover-v0:
   tau: 0.005
   gamma: 0.99
   train_freq: 1
-  gradient_steps: 4
+  gradient_steps: 8
   n_steps: 3
   noise_type: normal
   noise_std: 0.1
   policy_kwargs: dict(net_arch=[128, 128])
-  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {start: 0.1, until: 0.5}}]
-  env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
+  callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {final: 1.0, final_from: 0.8, final_learning_rate: 0.0001, start: 0.1, until: 0.5}}]
+  env_kwargs: {action_interface: wrench, attitude_error_limit: 0.1, max_episode_steps: 500, observation_frame: setpoint, position_error_limit: 0.25, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/TiltQuad-Track-v0:
   n_envs: 16
   n_timesteps: 300000
