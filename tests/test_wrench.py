@@ -86,8 +86,11 @@ def test_pd_law_through_the_wrench_holds_the_tilted_hover(control_hz, frame):
         assert info["position_error"] < 1e-5 and info["attitude_error"] < 1e-6
 
 
-def test_setpoint_frame_is_the_world_observation_turned_by_the_setpoint_attitude():
-    world, turned = gym.make(HOVER, **WRENCH), gym.make(HOVER, **SETPOINT)
+@pytest.mark.parametrize("disturbances", [None, "wind", "noise", "delay"])
+def test_setpoint_frame_is_the_world_observation_turned_by_the_setpoint_attitude(disturbances):
+    """On the fused step and on the disturbed one, whose observations may be noisy or delayed."""
+    world = gym.make(HOVER, disturbances=disturbances, **WRENCH)
+    turned = gym.make(HOVER, disturbances=disturbances, **SETPOINT)
     lay = world.unwrapped.observation_layout
     rng = np.random.default_rng(1)
     ow, _ = world.reset(seed=7)
