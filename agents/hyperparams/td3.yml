@@ -292,7 +292,8 @@ rwvtol/TiltQuad-Hover-v0:
   # This recipe on seeds 0-4, the same episodes: success 90 / 90 / 95 / 90 / 90 %, strict 0 / 0 / 50 / 35 / 30 %,
   # median final error 6.17 / 4.09 / 1.99 / 2.36 / 3.22 cm and 0.025 / 0.027 / 0.012 / 0.018 / 0.014 rad; every
   # failure a crash in the first 2.5 s (episode 10018 on four seeds); 1,408-1,994 s a run, two or three sharing the
-  # cores. Short of 95 % and of 2 cm (docs/learning.md).
+  # cores. Short of 95 % and of 2 cm (docs/learning.md). The full initial states from 75k steps instead (curriculum
+  # until 0.25), seeds 0 / 1: 90 / 0 % success, 2.48 / 14.7 cm, 0.027 / 0.223 rad, 2 / 1 crashes; not kept.
   <<: *caps_hover
   curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
   env_kwargs:
