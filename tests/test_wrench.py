@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import rwvtol_gym  # noqa: F401  (registers the ids)
-from rwvtol_gym import evaluation
+from rwvtol_gym import evaluation, spatial
 from rwvtol_gym.envs.wrench import FORCE_SCALE, TORQUE_SCALE, BodyWrenchActions
 from rwvtol_gym.vehicles import tiltquad
 
@@ -49,7 +49,7 @@ def test_zero_action_commands_the_hover_wrench_at_any_attitude():
     hover = tiltquad.inputs_to_command(tiltquad.hover_inputs(PARAMS), PARAMS)
     np.testing.assert_allclose(command[0], hover, rtol=1e-12, atol=1e-9)
     # Tilted by 0.4 rad about x: a = 0 still asks for m g world-up (in body axes) and no torque.
-    Rx = np.array([[1, 0, 0], [0, np.cos(0.4), -np.sin(0.4)], [0, np.sin(0.4), np.cos(0.4)]])
+    Rx = spatial.rot_x(0.4)
     state = tiltquad.make_state(np.zeros(3), np.zeros(3), Rx, np.zeros(3), PARAMS)[None]
     force, torque = interface.body_wrench(state, np.zeros((1, 6)))
     np.testing.assert_allclose(force[0], PARAMS.mass * PARAMS.gravity * Rx.T @ [0, 0, 1], atol=1e-12)

@@ -447,7 +447,6 @@ class RotorcraftSim:
             self.vehicle.inputs_to_command(self.vehicle.hover_inputs(params), params)
         )
         # ... and the policy's, which an action interface maps to them (see step).
-        self.action_interface = action_interface
         self.interface = None if action_interface == "vehicle" else spec.action_interfaces[action_interface](
             params, self.control_dt
         )  # fmt: skip
