@@ -294,7 +294,15 @@ rwvtol/TiltQuad-Hover-v0:
   # failure a crash in the first 2.5 s (episode 10018 on four seeds); 1,408-1,994 s a run, two or three sharing the
   # cores. Short of 95 % and of 2 cm (docs/learning.md). The full initial states from 75k steps instead (curriculum
   # until 0.25), seeds 0 / 1: 90 / 0 % success, 2.48 / 14.7 cm, 0.027 / 0.223 rad, 2 / 1 crashes; not kept.
+  # Session 32: the same recipe for 500k steps (its schedule's fractions unchanged: full-scale starts from 250k, the
+  # precision phase's learning rate from 400k), a 500k-transition buffer. Four of the five 300k seeds chose their last
+  # snapshot, and their held-out errors were still falling. On 200 episodes (seeds 30000..30199) the 300k seeds
+  # succeed 94.5-96 %, strict 0-28.5 %, 2.5-6.1 cm / 0.016-0.028 rad; the 500k seeds 0 / 1 / 3 (the others in
+  # docs/learning.md) 91.5 / 96 / 91.5 %, strict 61.5 / 77 / 77 %, 1.72 / 1.48 / 0.93 cm, 0.011 / 0.008 / 0.012 rad:
+  # within the precision targets, for a few more crashes from the far starts. About 3,030 s a run, three sharing.
   <<: *caps_hover
+  n_timesteps: 500000
+  buffer_size: 500000
   curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
   env_kwargs:
     reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}

@@ -81,11 +81,11 @@ rwvtol/Hexacopter-Track-v1:
   env_kwargs: {reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/TiltQuad-Hover-v0:
   n_envs: 16
-  n_timesteps: 300000
+  n_timesteps: 500000
   policy: MlpPolicy
   normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
   learning_rate: 0.001
-  buffer_size: 300000
+  buffer_size: 500000
   learning_starts: 5000
   batch_size: 256
   tau: 0.005

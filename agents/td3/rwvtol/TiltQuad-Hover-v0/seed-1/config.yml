@@ -11,7 +11,7 @@ env_kwargs:
   attitude_error_limit: 0.1
 seed: 1
 n_envs: 16
-timesteps: 300000
+timesteps: 500000
 normalize:
   norm_obs: true
   norm_reward: false
@@ -24,7 +24,7 @@ frame_stack: 1
 train_episode_steps: 500
 hyperparams:
   learning_rate: 0.001
-  buffer_size: 300000
+  buffer_size: 500000
   learning_starts: 5000
   batch_size: 256
   tau: 0.005
