@@ -299,7 +299,7 @@ rwvtol/TiltQuad-Hover-v0:
   # snapshot, and their held-out errors were still falling. On 200 episodes (seeds 30000..30199) the 300k seeds
   # succeed 94.5-96 %, strict 0-28.5 %, 2.5-6.1 cm / 0.016-0.028 rad; the 500k seeds 0 / 1 / 3 (the others in
   # docs/learning.md) 91.5 / 96 / 91.5 %, strict 61.5 / 77 / 77 %, 1.72 / 1.48 / 0.93 cm, 0.011 / 0.008 / 0.012 rad:
-  # within the precision targets, for a few more crashes from the far starts. About 3,030 s a run, three sharing.
+  # within the precision targets, for a few more crashes from the far starts. 2,208-3,045 s a run, two or three sharing.
   <<: *caps_hover
   n_timesteps: 500000
   buffer_size: 500000
