@@ -300,6 +300,11 @@ rwvtol/TiltQuad-Hover-v0:
   # succeed 94.5-96 %, strict 0-28.5 %, 2.5-6.1 cm / 0.016-0.028 rad; the 500k seeds 0 / 1 / 3 (the others in
   # docs/learning.md) 91.5 / 96 / 91.5 %, strict 61.5 / 77 / 77 %, 1.72 / 1.48 / 0.93 cm, 0.011 / 0.008 / 0.012 rad:
   # within the precision targets, for a few more crashes from the far starts. 2,208-3,045 s a run, two or three sharing.
+  # Lead, not shipped yet (two seeds): this recipe with the raw position error hidden from the actor
+  # (policy_kwargs.actor_hidden: [position_error], PrivilegedCriticTD3Policy; the actor acts on the error saturated
+  # at 0.25 m), seeds 0 / 3: 20 evaluation episodes 100 / 95 %, strict 100 / 90 %, 0.95 / 0.97 cm, 0.010 / 0.013 rad;
+  # on the 200 episodes 99 / 96 % success (this recipe: 91.5 / 91.5 %), crashes 1 / 4 % (8.5 / 8.5 %), strict 99 /
+  # 81.5 %, 0.96 / 1.08 cm. About 3,080 s a run, two sharing beside a CI run. Seeds 1, 2, 4 untried.
   <<: *caps_hover
   n_timesteps: 500000
   buffer_size: 500000
