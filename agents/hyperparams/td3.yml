@@ -300,14 +300,20 @@ rwvtol/TiltQuad-Hover-v0:
   # succeed 94.5-96 %, strict 0-28.5 %, 2.5-6.1 cm / 0.016-0.028 rad; the 500k seeds 0 / 1 / 3 (the others in
   # docs/learning.md) 91.5 / 96 / 91.5 %, strict 61.5 / 77 / 77 %, 1.72 / 1.48 / 0.93 cm, 0.011 / 0.008 / 0.012 rad:
   # within the precision targets, for a few more crashes from the far starts. 2,208-3,045 s a run, two or three sharing.
-  # Lead, not shipped yet (two seeds): this recipe with the raw position error hidden from the actor
+  # Session 33 (shipped, first tried on seeds 0 / 3 in session 32): the raw position error hidden from the actor
   # (policy_kwargs.actor_hidden: [position_error], PrivilegedCriticTD3Policy; the actor acts on the error saturated
-  # at 0.25 m), seeds 0 / 3: 20 evaluation episodes 100 / 95 %, strict 100 / 90 %, 0.95 / 0.97 cm, 0.010 / 0.013 rad;
-  # on the 200 episodes 99 / 96 % success (this recipe: 91.5 / 91.5 %), crashes 1 / 4 % (8.5 / 8.5 %), strict 99 /
-  # 81.5 %, 0.96 / 1.08 cm. About 3,080 s a run, two sharing beside a CI run. Seeds 1, 2, 4 untried.
+  # at 0.25 m, the critics see both). Seeds 0-4, 20 evaluation episodes: success 100 / 100 / 95 / 95 / 90 %, strict
+  # 100 / 100 / 95 / 90 / 85 %, 0.95 / 0.59 / 0.83 / 0.97 / 1.02 cm, 0.007-0.013 rad. On the 200 episodes: 99 / 94.5 /
+  # 98.5 / 96 / 98.5 % success (without it 91.5 / 96 / 99 / 91.5 / 96.5 %), crashes 1 / 5.5 / 1.5 / 4 / 1.5 % (8.5 / 4 /
+  # 1 / 8.5 / 3.5 %), strict 99 / 91.5 / 92.5 / 81.5 / 93.5 %, 0.71-1.11 cm. The crashes no longer gather in the far
+  # starts (farthest quartile of initial distance 2.4 % of episodes, nearest 3.6 %; without it, seeds 0 / 1 / 3: 15.3 %
+  # against 3.3 %) but in the largest initial attitude errors (6.4 % against 0.8 %). 3,082-3,109 s a run, two or
+  # three sharing the cores.
   <<: *caps_hover
   n_timesteps: 500000
   buffer_size: 500000
+  # the actor acts on the position error saturated at 0.25 m alone; the critics see the raw error too
+  policy_kwargs: {net_arch: [128, 128], actor_hidden: [position_error]}
   curriculum: {start: 0.1, until: 0.5, final: 1.0, final_from: 0.8, final_learning_rate: 0.0001}
   env_kwargs:
     reward_weights: {precision: 0.5, precision_scale: 10.0, attitude: 1.0}

@@ -82,7 +82,7 @@ rwvtol/Hexacopter-Track-v1:
 rwvtol/TiltQuad-Hover-v0:
   n_envs: 16
   n_timesteps: 500000
-  policy: MlpPolicy
+  policy: rwvtol_gym.actor_critic.PrivilegedCriticTD3Policy
   normalize: dict(norm_obs=True, norm_reward=False, clip_obs=10.0)
   learning_rate: 0.001
   buffer_size: 500000
@@ -95,7 +95,7 @@ rwvtol/TiltQuad-Hover-v0:
   n_steps: 3
   noise_type: normal
   noise_std: 0.1
-  policy_kwargs: dict(net_arch=[128, 128])
+  policy_kwargs: dict(net_arch=[128, 128], actor_hidden=[0, 1, 2])
   callback: [{rwvtol_gym.zoo.InitialStateCurriculum: {final: 1.0, final_from: 0.8, final_learning_rate: 0.0001, start: 0.1, until: 0.5}}]
   env_kwargs: {action_interface: wrench, attitude_error_limit: 0.1, max_episode_steps: 500, observation_frame: setpoint, position_error_limit: 0.25, reward_weights: {attitude: 1.0, precision: 0.5, precision_scale: 10.0}}
 rwvtol/TiltQuad-Track-v0:

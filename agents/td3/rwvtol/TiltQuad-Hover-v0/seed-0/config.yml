@@ -36,6 +36,8 @@ hyperparams:
     net_arch:
     - 128
     - 128
+    actor_hidden:
+    - position_error
   action_smoothness:
     temporal: 1.0
     spatial: 1.0
