@@ -309,6 +309,10 @@ rwvtol/TiltQuad-Hover-v0:
   # starts (farthest quartile of initial distance 2.4 % of episodes, nearest 3.6 %; without it, seeds 0 / 1 / 3: 15.3 %
   # against 3.3 %) but in the largest initial attitude errors (6.4 % against 0.8 %). 3,082-3,109 s a run, two or
   # three sharing the cores.
+  # Lead, not shipped (session 33, seeds 1 / 3): the raw attitude error hidden from the actor as well (actor_hidden:
+  # [position_error, attitude_error]; the actor sees it saturated at 0.1 rad). 20 evaluation episodes 100 / 100 %,
+  # strict 95 / 100 %, 1.45 / 0.81 cm; on the 200 episodes 95 / 98 % success (this recipe 94.5 / 96 %), crashes 5 /
+  # 2 % (5.5 / 4 %), strict 75.5 / 97.5 % (91.5 / 81.5 %), 1.60 / 0.83 cm. 1,687-1,737 s a run, two sharing.
   <<: *caps_hover
   n_timesteps: 500000
   buffer_size: 500000
