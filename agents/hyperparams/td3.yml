@@ -306,13 +306,14 @@ rwvtol/TiltQuad-Hover-v0:
   # 100 / 100 / 95 / 90 / 85 %, 0.95 / 0.59 / 0.83 / 0.97 / 1.02 cm, 0.007-0.013 rad. On the 200 episodes: 99 / 94.5 /
   # 98.5 / 96 / 98.5 % success (without it 91.5 / 96 / 99 / 91.5 / 96.5 %), crashes 1 / 5.5 / 1.5 / 4 / 1.5 % (8.5 / 4 /
   # 1 / 8.5 / 3.5 %), strict 99 / 91.5 / 92.5 / 81.5 / 93.5 %, 0.71-1.11 cm. The crashes no longer gather in the far
-  # starts (farthest quartile of initial distance 2.4 % of episodes, nearest 3.6 %; without it, seeds 0 / 1 / 3: 15.3 %
-  # against 3.3 %) but in the largest initial attitude errors (6.4 % against 0.8 %). 3,082-3,109 s a run, two or
-  # three sharing the cores.
-  # Lead, not shipped (session 33, seeds 1 / 3): the raw attitude error hidden from the actor as well (actor_hidden:
-  # [position_error, attitude_error]; the actor sees it saturated at 0.1 rad). 20 evaluation episodes 100 / 100 %,
-  # strict 95 / 100 %, 1.45 / 0.81 cm; on the 200 episodes 95 / 98 % success (this recipe 94.5 / 96 %), crashes 5 /
-  # 2 % (5.5 / 4 %), strict 75.5 / 97.5 % (91.5 / 81.5 %), 1.60 / 0.83 cm. 1,687-1,737 s a run, two sharing.
+  # starts (farthest quartile of initial distance 2.4 % of episodes, the others 2.0-3.6 %; without it, seeds 0 / 1 / 3:
+  # 15.3 % against 3.3-4.7 %) but in the largest initial attitude errors (6.4 % against 0.8-2.8 %). 3,082-3,109 s a
+  # run, two or three sharing the cores.
+  # Tried in session 33, not kept: the raw attitude error hidden from the actor as well (actor_hidden: [position_error,
+  # attitude_error]; the actor sees it saturated at 0.1 rad), seeds 0-3. 20 evaluation episodes 100 % each, strict
+  # 45 / 95 / 95 / 100 %, 2.39 / 1.45 / 1.01 / 0.81 cm; on the 200 episodes 96.5 / 95 / 97.5 / 98 % success (this
+  # recipe 99 / 94.5 / 98.5 / 96 %), 26 crashes in 800 episodes (24), strict 44.5 / 75.5 / 90 / 97.5 %, seed 0 2.18 cm
+  # off. No fewer crashes, and seed 0 outside 2 cm. 1,621-1,737 s a run, two sharing.
   <<: *caps_hover
   n_timesteps: 500000
   buffer_size: 500000
