@@ -1,5 +1,6 @@
 """TiltQuad's body-wrench actions and setpoint-frame observation: allocation, closed loop, frame, errors, harness."""
 
+import dataclasses
 import warnings
 
 import gymnasium as gym
@@ -9,7 +10,7 @@ from gymnasium.utils.env_checker import check_env
 
 import rwvtol_gym  # noqa: F401  (registers the ids)
 from rwvtol_gym import evaluation, spatial
-from rwvtol_gym.envs.wrench import FORCE_SCALE, TORQUE_SCALE, BodyWrenchActions
+from rwvtol_gym.envs.wrench import FORCE_SCALE, TORQUE_SCALE, BodyWrenchActions, PrioritisedWrenchActions
 from rwvtol_gym.vehicles import tiltquad
 
 HOVER = "rwvtol/TiltQuad-Hover-v0"
@@ -30,6 +31,78 @@ def test_static_allocation_realises_the_wrench_at_the_desired_tilts():
     F, tau = tiltquad.force_matrix(alpha_d, PARAMS), tiltquad.torque_matrix(alpha_d, PARAMS)
     np.testing.assert_allclose(np.einsum("nij,nj->ni", F, w), force, rtol=0, atol=1e-9 * weight)
     np.testing.assert_allclose(np.einsum("nij,nj->ni", tau, w), torque, rtol=0, atol=1e-9 * weight)
+
+
+def _realised_wrench(c, s, alpha_d):
+    """The body force and torque of every propeller at its desired tilt with the spin σ‖(c, s)‖."""
+    w = tiltquad.SPIN_DIRECTIONS * np.hypot(c, s)
+    F, tau = tiltquad.force_matrix(alpha_d, PARAMS), tiltquad.torque_matrix(alpha_d, PARAMS)
+    return np.einsum("nij,nj->ni", F, w), np.einsum("nij,nj->ni", tau, w)
+
+
+def test_prioritised_allocation_keeps_the_tilts_within_the_stops_and_realises_the_torque():
+    rng = np.random.default_rng(3)
+    weight = PARAMS.mass * PARAMS.gravity
+    force = weight * (np.array([0.0, 0.0, 1.0]) + rng.uniform(-1.0, 1.0, (256, 3)) * [1.0, 1.0, 0.5])
+    torque = rng.uniform(-1.0, 1.0, (256, 3))
+    c0, s0, _ = tiltquad.static_allocation(force, torque, PARAMS)
+    sigma = tiltquad.SPIN_DIRECTIONS
+    unclipped = np.arctan2(sigma * s0, sigma * c0)
+    beyond = np.any(np.abs(unclipped) > PARAMS.tilt_limit, axis=1)
+    assert 0.2 < beyond.mean() < 0.8  # both kinds of wrench are drawn
+    c, s, alpha_d = tiltquad.prioritised_allocation(force, torque, PARAMS)
+    # The tilts it asks for need no clipping: the propellers at α_d realise (c, s) exactly.
+    assert np.all(np.abs(np.arctan2(sigma * s, sigma * c)) <= PARAMS.tilt_limit + 1e-12)
+    f, t = _realised_wrench(c, s, alpha_d)
+    scale = 1e-9 * weight
+    # Feasible wrenches: the minimum-norm solution, bit for bit.
+    for new, old in zip((c, s), (c0, s0), strict=True):
+        np.testing.assert_array_equal(new[~beyond], old[~beyond])
+    # The others: the body-z force and the torque as asked, the sideways force scaled back along itself.
+    np.testing.assert_allclose(f[:, 2], force[:, 2], rtol=0, atol=scale)
+    np.testing.assert_allclose(t, torque, rtol=0, atol=scale)
+    ratio = np.linalg.norm(f[beyond, :2], axis=1) / np.linalg.norm(force[beyond, :2], axis=1)
+    assert np.all(ratio < 1.0) and np.all(ratio >= 0.0)
+    np.testing.assert_allclose(f[beyond, :2], ratio[:, None] * force[beyond, :2], rtol=0, atol=scale)
+    # The clipped tilts of the minimum-norm solution do not give the torque asked for.
+    _, t_clipped = _realised_wrench(c0, s0, np.clip(unclipped, -PARAMS.tilt_limit, PARAMS.tilt_limit))
+    assert np.max(np.abs(t_clipped - torque)[beyond]) > 0.1
+
+
+def test_prioritised_allocation_needs_convex_tilt_stops():
+    wide = dataclasses.replace(PARAMS, tilt_limit=2.0)
+    with pytest.raises(ValueError, match=r"tilt_limit <= pi/2, got 2.0"):
+        tiltquad.prioritised_allocation(np.zeros((1, 3)), np.zeros((1, 3)), wide)
+    with pytest.raises(ValueError, match=r"action_interface='wrench_prioritised' needs Params.tilt_limit <= pi/2"):
+        PrioritisedWrenchActions(wide, 0.01)
+
+
+def test_pd_law_recovers_from_large_poses_through_the_prioritised_wrench():
+    """A PD wrench law (as below) from ±1 rad and ±1.5 m: through the clipped allocation it loses the attitude
+    in 5 of 12 episodes (a tilt past 90°), through the prioritised one in none."""
+    rng = np.random.default_rng(0)
+    starts = [(rng.uniform(-1.5, 1.5, 3), rng.uniform(-1.0, 1.0, 3)) for _ in range(12)]
+    crashes = {}
+    for interface in ("wrench", "wrench_prioritised"):
+        env = gym.make(HOVER, action_interface=interface, observation_frame="setpoint")
+        lay = env.unwrapped.observation_layout
+        J = np.diag([PARAMS.inertia_xx, PARAMS.inertia_yy, PARAMS.inertia_zz])
+        crashes[interface] = 0
+        for k, (position, euler) in enumerate(starts):
+            x0 = tiltquad.make_state(position, np.zeros(3), spatial.euler_zyx_to_rot(euler), np.zeros(3), PARAMS)
+            obs, _ = env.reset(seed=k, options={"initial_state": x0})
+            terminated = truncated = False
+            while not (terminated or truncated):
+                e, ev = obs[lay["position_error"]], obs[lay["velocity_error"]]
+                R = obs[lay["rotation"]].reshape(3, 3)
+                a_force = R.T @ (-4.0 * e - 3.0 * ev) / PARAMS.gravity / FORCE_SCALE
+                torque = J @ (60.0 * obs[lay["attitude_error"]] - 12.0 * obs[lay["body_rates"]])
+                action = np.clip(np.concatenate([a_force, torque / TORQUE_SCALE]), -1.0, 1.0)
+                obs, _, terminated, truncated, info = env.step(action)
+            crashes[interface] += int(terminated)
+            if not terminated:
+                assert info["position_error"] < 1e-4, (interface, k)
+    assert crashes == {"wrench": 5, "wrench_prioritised": 0}
 
 
 def test_tilt_servo_rates_are_proportional_then_clipped():
@@ -152,7 +225,9 @@ def test_vector_rows_equal_single_envs_with_the_wrench():
 
 
 def test_bad_interface_arguments_and_actions_raise():
-    with pytest.raises(ValueError, match=r"action_interface must be one of \['vehicle', 'wrench'\]"):
+    with pytest.raises(
+        ValueError, match=r"action_interface must be one of \['vehicle', 'wrench', 'wrench_prioritised'\]"
+    ):
         gym.make(HOVER, action_interface="thrust")
     with pytest.raises(ValueError, match=r"action_interface must be one of \['vehicle'\] for Hexacopter"):
         gym.make("rwvtol/Hexacopter-Hover-v1", action_interface="wrench")

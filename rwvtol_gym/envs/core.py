@@ -355,9 +355,10 @@ class RotorcraftSim:
             of an input normalised over initial errors of tenths of a radian. ``None`` (the default) appends
             nothing.
         action_interface: ``"vehicle"`` (the default): actions are the actuator commands. Or one of the
-            spec's ``action_interfaces`` (TiltQuad: ``"wrench"``, :mod:`rwvtol_gym.envs.wrench`), mapped to the
-            actuator command before each step; :attr:`action_size` and :attr:`trim_action` are then the
-            interface's, and ``action_to_command`` / ``command_to_action`` stay the actuator map.
+            spec's ``action_interfaces`` (TiltQuad: ``"wrench"`` or ``"wrench_prioritised"``,
+            :mod:`rwvtol_gym.envs.wrench`), mapped to the actuator command before each step; :attr:`action_size`
+            and :attr:`trim_action` are then the interface's, and ``action_to_command`` / ``command_to_action``
+            stay the actuator map.
         observation_frame: ``"world"`` (the default), or ``"setpoint"``: the world-frame vectors
             (position and velocity errors, the reference's position and derivatives) turned into the
             setpoint attitude's axes (``R_dᵀ·``), the attitude observed as ``R_dᵀR`` and ``ref_rotation`` as

@@ -11,7 +11,7 @@ from rwvtol_gym.envs.core import InitialStateRanges, Limits, NominalState, Task,
 from rwvtol_gym.envs.docstrings import shared_sections
 from rwvtol_gym.envs.rotorcraft_env import RotorcraftEnv
 from rwvtol_gym.envs.vector import RotorcraftVectorEnv
-from rwvtol_gym.envs.wrench import BodyWrenchActions
+from rwvtol_gym.envs.wrench import BodyWrenchActions, PrioritisedWrenchActions
 from rwvtol_gym.tasks import Setpoint, Sinusoid
 from rwvtol_gym.vehicles import tiltquad
 
@@ -29,7 +29,7 @@ SPEC = VehicleSpec(
     # No tilt termination short of 90°: the over-actuated vehicle holds tilted poses.
     limits=Limits(tilt=np.deg2rad(90.0)),
     rotor_positions=lambda state, params: tiltquad.propeller_positions(params),
-    action_interfaces={"wrench": BodyWrenchActions},
+    action_interfaces={"wrench": BodyWrenchActions, "wrench_prioritised": PrioritisedWrenchActions},
 )
 
 
@@ -83,7 +83,9 @@ class TiltQuadEnv(RotorcraftEnv):
     With ``action_interface="wrench"`` the actions are ``Box(-1, 1, (6,), float32)`` instead: a body force
     ``m g (Rᵀe3 + (½, ½, 1) ⊙ a₀₋₂)`` (gravity compensated, so ``a = 0`` hovers at any attitude) and a body
     torque ``1 N·m · a₃₋₅``, which a static allocation and tilt servos turn into the command above before each
-    step (:mod:`rwvtol_gym.envs.wrench`). ``observation_frame="setpoint"`` (which needs it) observes the
+    step (:mod:`rwvtol_gym.envs.wrench`). ``action_interface="wrench_prioritised"`` is the same wrench through an
+    allocation that scales the sideways force back where the tilts would pass their stops, so that the torque
+    asked for is realised. ``observation_frame="setpoint"`` (which needs either) observes the
     world-frame blocks in the setpoint's axes, R as ``R_dᵀR`` and R_d as the identity.
 
     ## Observation Space

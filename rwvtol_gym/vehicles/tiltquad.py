@@ -432,6 +432,76 @@ def static_allocation(
     return c, s, alpha_d
 
 
+def _tilt_stop_margins(u: np.ndarray, limit: float) -> np.ndarray:
+    """``(..., 8)`` margins that are all ≥ 0 exactly where every ``α_i = atan2(σ_i s_i, σ_i c_i)`` of the virtual
+    inputs ``u = (c; s)`` lies within ``±limit`` (≤ π/2): ``sin(limit)·σc ∓ cos(limit)·σs``, linear in ``u``."""
+    c, s = SPIN_DIRECTIONS * u[..., :4], SPIN_DIRECTIONS * u[..., 4:]
+    return np.concatenate([np.sin(limit) * c - np.cos(limit) * s, np.sin(limit) * c + np.cos(limit) * s], axis=-1)
+
+
+def _largest_feasible_scale(base: np.ndarray, extra: np.ndarray) -> np.ndarray:
+    """The largest ``λ ∈ [0, 1]`` with ``base + λ·extra ≥ 0`` in every column, ``(...,)``; 0 where ``base`` has a
+    negative entry (then no λ is feasible, and the caller keeps what it had)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = np.where(extra < 0.0, base / -extra, np.inf)
+    lam = np.clip(np.min(bound, axis=-1), 0.0, 1.0)
+    return np.where(np.all(base >= 0.0, axis=-1), lam, 0.0)
+
+
+def prioritised_allocation(
+    body_force: np.ndarray, torque: np.ndarray, params: Params
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`static_allocation` with priorities: the wrench scaled back until the tilts lie within the stops.
+
+    The minimum-norm ``(c; s) = M⁺ (f_B; τ)`` asks for tilts beyond ``±tilt_limit`` when the body force has a
+    large sideways part; clipping them (what :func:`static_allocation` does) realises a different force AND
+    torque, so an attitude loop that asks for more torque can lose the attitude altogether (in every crash of a
+    TD3 TiltQuad-Hover agent on 200 episodes the tilts asked for were clipped in 55-100 % of the steps,
+    docs/learning.md). Here, as in prioritised control allocation (Johansen and Fossen, "Control allocation - a
+    survey", Automatica 2013), the body-z force comes first, then the torque, then the sideways force:
+    ``(c; s) = u_z + μ u_τ + λ u_xy`` with ``u_z = M⁺(0, 0, f_z; 0)``, ``u_τ = M⁺(0; τ)`` and
+    ``u_xy = M⁺(f_x, f_y, 0; 0)``, and the largest ``μ``, then ``λ``, in [0, 1] that keep every tilt within the
+    stops (the stop constraint is linear in ``(c; s)``, so each is a ratio test). Where the wrench is feasible,
+    ``μ = λ = 1`` and the result is :func:`static_allocation`'s exactly; so it is where even ``u_z`` is not
+    (``f_z ≤ 0``: no upward thrust to tilt).
+
+    Args:
+        body_force: f_B (N, body axes), ``(..., 3)``.
+        torque: τ (N·m, body axes), ``(..., 3)``.
+        params: Vehicle parameters; ``tilt_limit`` ≤ π/2 (beyond it the tilts allowed are not a convex set).
+
+    Returns:
+        ``(c, s, α_d)``, each ``(..., 4)``, as :func:`static_allocation`; ``α_d`` within the stops.
+
+    Raises:
+        ValueError: If ``params.tilt_limit`` exceeds π/2.
+    """
+    limit = params.tilt_limit
+    if limit > np.pi / 2.0:
+        raise ValueError(f"prioritised_allocation needs Params.tilt_limit <= pi/2, got {limit}")
+    force = np.asarray(body_force, dtype=float)
+    torque = np.asarray(torque, dtype=float)
+    P = static_allocation_pinv(params)
+    zero3 = np.zeros_like(force)
+    sideways = force * [1.0, 1.0, 0.0]
+    u_z = np.concatenate([force - sideways, zero3], axis=-1) @ P.T
+    u_tau = np.concatenate([zero3, torque], axis=-1) @ P.T
+    u_xy = np.concatenate([sideways, zero3], axis=-1) @ P.T
+    m_z = _tilt_stop_margins(u_z, limit)
+    mu = _largest_feasible_scale(m_z, _tilt_stop_margins(u_tau, limit))
+    u = u_z + mu[..., None] * u_tau
+    lam = _largest_feasible_scale(_tilt_stop_margins(u, limit), _tilt_stop_margins(u_xy, limit))
+    u = u + lam[..., None] * u_xy
+    c, s = u[..., :4], u[..., 4:]
+    alpha_d = np.clip(np.arctan2(SPIN_DIRECTIONS * s, SPIN_DIRECTIONS * c), -limit, limit)
+    # Where the wrench is feasible (μ = λ = 1) the sum above is M⁺W up to rounding: take static_allocation's
+    # own numbers there, bit for bit, and where u_z is infeasible too.
+    plain = ~np.all(m_z >= 0.0, axis=-1) | ((mu == 1.0) & (lam == 1.0))
+    c0, s0, alpha0 = static_allocation(force, torque, params)
+    keep = plain[..., None]
+    return np.where(keep, c0, c), np.where(keep, s0, s), np.where(keep, alpha0, alpha_d)
+
+
 def tilt_servo_rates(alpha_d: np.ndarray, alpha: np.ndarray, params: Params, gain: float, dt: float) -> np.ndarray:
     """Tilt rates of a proportional servo loop ``α̇ = k_α (α_d − α)`` toward desired tilts, ``(..., 4)``.
 
