@@ -17,8 +17,9 @@ resulting command goes through the vehicle's action map into the unchanged step:
 the env's own, with the effort and smoothness terms on the vehicle's eight actuator actions.
 
 The minimum-norm solution asks for tilts beyond the stops where the body force has a large sideways part;
-:class:`BodyWrenchActions` clips them, which realises a different force and torque than asked for (an attitude
-loop can then lose the attitude: every crash of the TD3 TiltQuad-Hover agents trained on it, docs/learning.md).
+:class:`BodyWrenchActions` clips them, which realises a different force and torque than asked for, and an
+attitude loop can then lose the attitude (the TD3 TiltQuad-Hover agents trained on it crash in 27 of 1,000
+episodes, the same policies through the prioritised allocation in 5; docs/learning.md).
 :class:`PrioritisedWrenchActions` (``action_interface="wrench_prioritised"``) scales the sideways force back
 instead, and the torque only where that is not enough
 (:func:`rwvtol_gym.vehicles.tiltquad.prioritised_allocation`); it equals the other wherever the wrench is

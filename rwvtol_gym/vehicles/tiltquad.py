@@ -455,10 +455,11 @@ def prioritised_allocation(
 
     The minimum-norm ``(c; s) = M⁺ (f_B; τ)`` asks for tilts beyond ``±tilt_limit`` when the body force has a
     large sideways part; clipping them (what :func:`static_allocation` does) realises a different force AND
-    torque, so an attitude loop that asks for more torque can lose the attitude altogether (in every crash of a
-    TD3 TiltQuad-Hover agent on 200 episodes the tilts asked for were clipped in 55-100 % of the steps,
-    docs/learning.md). Here, as in prioritised control allocation (Johansen and Fossen, "Control allocation - a
-    survey", Automatica 2013), the body-z force comes first, then the torque, then the sideways force:
+    torque, so an attitude loop that asks for more torque can lose the attitude altogether (in the 27 crashes of
+    the five TD3 TiltQuad-Hover agents trained on it, 200 episodes each, the tilts asked for were clipped in a
+    median 68 % of the steps, against 8-10 % early in the episodes that did not crash; docs/learning.md).
+    Here, as in prioritised control allocation (Johansen and Fossen, "Control allocation - a survey",
+    Automatica 2013), the body-z force comes first, then the torque, then the sideways force:
     ``(c; s) = u_z + μ u_τ + λ u_xy`` with ``u_z = M⁺(0, 0, f_z; 0)``, ``u_τ = M⁺(0; τ)`` and
     ``u_xy = M⁺(f_x, f_y, 0; 0)``, and the largest ``μ``, then ``λ``, in [0, 1] that keep every tilt within the
     stops (the stop constraint is linear in ``(c; s)``, so each is a ratio test). Where the wrench is feasible,
