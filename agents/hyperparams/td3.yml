@@ -314,6 +314,15 @@ rwvtol/TiltQuad-Hover-v0:
   # 45 / 95 / 95 / 100 %, 2.39 / 1.45 / 1.01 / 0.81 cm; on the 200 episodes 96.5 / 95 / 97.5 / 98 % success (this
   # recipe 99 / 94.5 / 98.5 / 96 %), 26 crashes in 800 episodes (24), strict 44.5 / 75.5 / 90 / 97.5 %, seed 0 2.18 cm
   # off. No fewer crashes, and seed 0 outside 2 cm. 1,621-1,737 s a run, two sharing.
+  # Session 34: the crashes are lost attitudes where the static allocation clips the tilts it asks for (in the 27
+  # crashes of seeds 0-4 on the 200 episodes the desired tilts lay beyond the stops in a median 68 % of the steps,
+  # against 8-10 % early in the other episodes), which realises another torque than the actor asked for. Flown
+  # through action_interface: wrench_prioritised (the sideways force scaled back into the stops first), the same
+  # policies crash in 0 / 0.5 / 1 / 0.5 / 0.5 % of the 200 episodes (27 -> 5 in 1,000) and succeed in 99-100 %; their
+  # 300k checkpoints in 98-100 % (52 -> 9 crashes). Trained through it (this entry with that one change), seeds 0-3:
+  # 96.5 / 93.5 / 94.5 / 90 % on the 200 episodes, 51 crashes in 800 against this recipe's 24; not kept. The 300k
+  # schedule with the hidden error (n_timesteps and buffer_size 300000: full-scale starts from 150k), seeds 0-2:
+  # 85 / 90 / 85 % on the 20 evaluation episodes, 94.5 / 91 / 95.5 % on the 200; not kept (docs/learning.md).
   <<: *caps_hover
   n_timesteps: 500000
   buffer_size: 500000
