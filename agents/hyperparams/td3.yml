@@ -318,8 +318,8 @@ rwvtol/TiltQuad-Hover-v0:
   # crashes of seeds 0-4 on the 200 episodes the desired tilts lay beyond the stops in a median 68 % of the steps,
   # against 8-10 % early in the other episodes), which realises another torque than the actor asked for. Flown
   # through action_interface: wrench_prioritised (the sideways force scaled back into the stops first), the same
-  # policies crash in 0 / 0.5 / 1 / 0.5 / 0.5 % of the 200 episodes (27 -> 5 in 1,000) and succeed in 99-100 %; their
-  # 300k checkpoints in 98-100 % (52 -> 9 crashes). Trained through it (this entry with that one change), seeds 0-3:
+  # policies crash in 0 / 0.5 / 1 / 0 / 0.5 % of the 200 episodes (27 -> 4 in 1,000) and succeed in 99-100 %; their
+  # 300k checkpoints in 98-100 % (52 -> 8 crashes). Trained through it (this entry with that one change), seeds 0-3:
   # 96.5 / 93.5 / 94.5 / 90 % on the 200 episodes, 51 crashes in 800 against this recipe's 24; not kept. The 300k
   # schedule with the hidden error (n_timesteps and buffer_size 300000: full-scale starts from 150k), seeds 0-2:
   # 85 / 90 / 85 % on the 20 evaluation episodes, 94.5 / 91 / 95.5 % on the 200; not kept (docs/learning.md).

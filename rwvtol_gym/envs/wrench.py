@@ -19,7 +19,7 @@ the env's own, with the effort and smoothness terms on the vehicle's eight actua
 The minimum-norm solution asks for tilts beyond the stops where the body force has a large sideways part;
 :class:`BodyWrenchActions` clips them, which realises a different force and torque than asked for, and an
 attitude loop can then lose the attitude (the TD3 TiltQuad-Hover agents trained on it crash in 27 of 1,000
-episodes, the same policies through the prioritised allocation in 5; docs/learning.md).
+episodes, the same policies through the prioritised allocation in 4; docs/learning.md).
 :class:`PrioritisedWrenchActions` (``action_interface="wrench_prioritised"``) scales the sideways force back
 instead, and the torque only where that is not enough
 (:func:`rwvtol_gym.vehicles.tiltquad.prioritised_allocation`); it equals the other wherever the wrench is
