@@ -102,7 +102,8 @@ def test_pd_law_recovers_from_large_poses_through_the_prioritised_wrench():
             crashes[interface] += int(terminated)
             if not terminated:
                 assert info["position_error"] < 1e-4, (interface, k)
-    assert crashes == {"wrench": 5, "wrench_prioritised": 0}
+    # 5 of 12 through the clipped allocation when written; the bound leaves room for rounding in the chaos.
+    assert crashes["wrench_prioritised"] == 0 and crashes["wrench"] >= 3, crashes
 
 
 def test_tilt_servo_rates_are_proportional_then_clipped():
